@@ -58,6 +58,9 @@ class InProcess:
         self.output_names = model.output_names()
         self.output_units = model.units(self.output_names)
         self.input_units = model.units(self.input_names)
+        # what an unconnected input holds until the master sets it (the model's start values)
+        starts = getattr(model, "input_starts", None)
+        self.input_starts = np.asarray(starts(), dtype=float) if starts else np.zeros(len(self.input_names))
 
     def initialize(self, t0: float) -> None:
         self.model.initialize(t0)
@@ -162,6 +165,11 @@ class FmuComponent:
         self._out_values = np.zeros(max(self._n_out, 1))
         self._in_ptr = self._in_values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._out_ptr = self._out_values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        # the inputs' values after initialisation (their start values, which may depend on parameters)
+        try:
+            self.input_starts = np.array(self._fmu.getReal(list(self._in_vr)[: self._n_in]), dtype=float)
+        except Exception:
+            self.input_starts = np.array([float(self._by_name[n].start or 0.0) for n in self.input_names])
 
     # -------------------------------------------------------------------------------------
     def _reason(self) -> str:

@@ -112,7 +112,8 @@ class Master:
         outputs = {n: c.output_names for n, c in components.items()}
         inputs = {n: c.input_names for n, c in components.items()}
         self.outputs = {n: np.array(c.outputs(), dtype=float) for n, c in components.items()}
-        self.inputs = {n: np.zeros(len(c.input_names)) for n, c in components.items()}
+        self.inputs = {n: np.array(getattr(c, "input_starts", np.zeros(len(c.input_names))), dtype=float)
+                       for n, c in components.items()}
         for comp, values in (constant_inputs or {}).items():
             if comp not in components:
                 raise ConfigError(f"inputs given for unknown component {comp!r}")

@@ -27,7 +27,10 @@ def test_variables_order_units_and_starts():
     n_par, n_in = causalities.count("parameter"), causalities.count("input")
     assert causalities == ["parameter"] * n_par + ["input"] * n_in + ["output"] * (len(variables) - n_par - n_in)
     assert model.input_names() == ["hub.F[1]", "hub.F[2]", "hub.F[3]", "hub.M[1]", "hub.M[2]", "hub.M[3]",
-                                   "tail.theta0"]
+                                   "tail.theta0", "attitude.pitch", "attitude.roll", "main_rotor.v0",
+                                   "main_rotor.beta1c", "main_rotor.theta0"]
+    # the attitude inputs start at the attitude parameters, so an unconnected input holds them
+    assert model.input_starts()[7:9].tolist() == [0.02, 0.0]
     outputs = model.output_names()
     head = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x_n", "y_e", "z_d"]
     assert outputs[:12] == head
@@ -39,15 +42,17 @@ def test_variables_order_units_and_starts():
     for v in variables:
         assert v.description, v.name
         assert v.unit or v.type == "String" or v.name in ("tail.lambda_i",), v.name
-    # Every parameter variable is a constructor keyword that rebuilds the same object.
-    rebuilt = FuselageModel(**starts)
+    # Every parameter variable is a constructor keyword that rebuilds the same object (array
+    # parameters foo[i] as one keyword foo, as the FMU slave passes them).
+    cg = [starts.pop(f"gross_cg[{i}]") for i in (1, 2, 3)]
+    rebuilt = FuselageModel(**starts, gross_cg=cg)
     assert [v.start for v in rebuilt.variables()] == [v.start for v in variables]
     assert len(model.outputs()) == len(outputs)
 
 
 def test_get_state_set_state_rolls_back():
     model = FuselageModel(airspeed=50.0, pitch=-0.02)
-    model.set_inputs(np.array([0.0, 0.0, -60000.0, 0.0, 0.0, 0.0, 0.1]))
+    model.set_inputs(np.concatenate([[0.0, 0.0, -60000.0, 0.0, 0.0, 0.0, 0.1], model.input_starts()[7:]]))
     model.initialize(0.0)
     model.step(0.0, 0.01)
     saved = model.get_state()
@@ -85,7 +90,7 @@ def test_unreachable_flight_path():
 def test_nan_input_names_the_input():
     model = FuselageModel()
     with pytest.raises(InputError, match=r"inputs \['hub.F\[2\]'\] are not finite"):
-        model.set_inputs(np.array([0.0, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        model.set_inputs(np.concatenate([[0.0, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0], model.input_starts()[7:]]))
 
 
 def test_missing_definition_file(tmp_path):

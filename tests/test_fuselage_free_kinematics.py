@@ -27,7 +27,7 @@ def test_hub_acceleration_outputs_match_finite_differences():
     model = FuselageModel(mode="free", airspeed=45.0, pitch=-0.04, roll=0.05, sideslip=0.03, turn_rate=0.05,
                           stabilator_incidence=0.1, max_substep=2.5e-4)
     hub_loads = np.array([300.0, -200.0, 62000.0, 1500.0, -2500.0, 4000.0, 0.15])
-    model.set_inputs(hub_loads)
+    model.set_inputs(np.concatenate([hub_loads, model.input_starts()[7:]]))
     model.initialize(0.0)
     h = 1e-3
     for k in range(50):  # let the motion develop for 50 ms

@@ -44,7 +44,7 @@ def definition_without(tmp_path: Path, *sections: str) -> str:
 
 
 def run(model: FuselageModel, hub_f_s, hub_m_s, tail_theta=0.0, steps=3, h=0.0013):
-    u = np.concatenate([hub_f_s, hub_m_s, [tail_theta]])
+    u = np.concatenate([hub_f_s, hub_m_s, [tail_theta], model.input_starts()[7:]])
     model.set_inputs(u)
     model.initialize(0.0)
     for k in range(steps):
@@ -200,7 +200,7 @@ def test_free_mode_is_steady_where_prescribed_residuals_vanish():
     assert np.linalg.norm(vec(trimmed, "residual.F")) < 1e-9 * MASS * G
     assert np.linalg.norm(vec(trimmed, "residual.M")) < 1e-9 * MASS * G
     free = FuselageModel(mode="free", **kw)
-    free.set_inputs(np.concatenate([hub_f_s, hub_m_s, [theta_tail]]))
+    free.set_inputs(np.concatenate([hub_f_s, hub_m_s, [theta_tail], free.input_starts()[7:]]))
     free.initialize(0.0)
     e = free.evaluate()
     print(f"free at the balanced point: |dv/dt| {np.linalg.norm(e['v_dot']):.1e} m/s^2, "

@@ -248,7 +248,7 @@ def test_variables_follow_the_contract():
     outputs = m.output_names()
     assert outputs[0] == "lambda_i[1,1]"
     assert outputs[B * K:B * K + 4] == ["lambda0", "lambda1c", "lambda1s", "chi"]
-    assert outputs[B * K + 4:] == [f"state[{i}]" for i in range(1, STATE_OUTPUTS + 1)]
+    assert outputs[B * K + 4:] == [f"state[{i}]" for i in range(1, STATE_OUTPUTS + 1)] + ["v0"]
     assert len(m.outputs()) == len(outputs)
     assert names.index("air_density") < names.index("Ln[1,1]") < names.index("lambda_i[1,1]")
     # Every parameter variable maps back to a constructor keyword (arrays 1-based).

@@ -29,7 +29,9 @@ PER_REV = 90
 @pytest.mark.parametrize("theta0_deg", [8.0])
 def test_hover_thrust_and_power_match_bemt(theta0_deg):
     theta0 = math.radians(theta0_deg)
-    rotor = RotorModel(blades=4, stations=20, blade_elements=4, blade_basis="rigid", aerodynamics="quasi-steady")
+    # lift to the tip, as the reference (the definition's tip-loss factor is tested separately)
+    rotor = RotorModel(blades=4, stations=20, blade_elements=4, blade_basis="rigid", aerodynamics="quasi-steady",
+                       tip_loss_factor=1.0)
     inflow = InflowModel(blades=4, stations=20, model="uniform", rotor_radius=rotor.radius, station_r=rotor.station_r,
                          root_cutout=rotor.aero_root)
     master = Master({"inflow": InProcess("inflow", inflow), "rotor": InProcess("rotor", rotor)},

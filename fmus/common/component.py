@@ -104,6 +104,10 @@ class ComponentModel(abc.ABC):
     def output_names(self) -> list[str]:
         return self.names("output")
 
+    def input_starts(self) -> np.ndarray:
+        """Start values of the inputs, in ``input_names()`` order (what an unconnected input holds)."""
+        return np.array([float(v.start) for v in self._variables if v.causality == "input"], dtype=float)
+
     def units(self, names: Iterable[str]) -> list[str]:
         by_name = {v.name: v.unit for v in self._variables}
         return [by_name[n] for n in names]

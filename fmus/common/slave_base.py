@@ -80,6 +80,9 @@ class ModelSlave(Fmi2Slave):
         other = [v for v in self._spec if v.type != "Real"]
         self._values = np.array([float(v.start) for v in real], dtype=float)
         self._other_values: dict[int, Any] = {}
+        # inputs the host sets before initialisation ends keep its values; the others take the
+        # start values of the model rebuilt with the host's parameters (they may depend on them)
+        self._inputs_set_by_host: set[int] | None = set()
         self._input_vr = np.array([i for i, v in enumerate(real) if v.causality == "input"], dtype=int)
         self._output_vr = np.array([i for i, v in enumerate(real) if v.causality == "output"], dtype=int)
         self._parameter_vr = [i for i, v in enumerate(real) if v.causality == "parameter"]
@@ -147,6 +150,11 @@ class ModelSlave(Fmi2Slave):
                     arr[k] = value
                 params[base] = arr
             self.model = self.model_class(**self.structural_sizes, **params)
+            starts = getattr(self.model, "input_starts", None)
+            if starts is not None and self._inputs_set_by_host is not None:
+                keep = np.isin(self._input_vr, np.fromiter(self._inputs_set_by_host, dtype=int))
+                self._values[self._input_vr[~keep]] = starts()[~keep]
+            self._inputs_set_by_host = None
             self.model.initialize(self._time)
             self._values[self._output_vr] = self.model.outputs()
             self._failure = None
@@ -187,6 +195,8 @@ class ModelSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         self._values[vrs] = values
+        if self._inputs_set_by_host is not None:       # only until initialisation ends
+            self._inputs_set_by_host.update(int(v) for v in vrs)
 
     def get_integer(self, vrs):
         return [int(self._other_values[vr]) for vr in vrs]

@@ -30,6 +30,7 @@ from ..common.config import ConfigError, Field, data_dir, load_toml, validate
 from ..common.main_rotor import MainRotorDefinition, main_rotor_from_section
 from .aerodynamics import FuselageAerodynamics, LiftingSurface, TailInterference, read_empennage
 from .rigid_body import inertia_tensor
+from .rotor_wake import MainRotorWake
 from .tail_rotor import TailRotor, TailRotorData
 
 DEG = np.pi / 180.0
@@ -78,6 +79,9 @@ SCHEMAS: dict[str, dict[str, Field]] = {
         "table": Field("path", description="empennage CL/CD table"),
         "incidence_min_deg": Field("float", unit="deg", description="lowest incidence", low=-90.0, high=90.0),
         "incidence_max_deg": Field("float", unit="deg", description="highest incidence", low=-90.0, high=90.0),
+        "collective_datum_offset_deg": Field("float", 0.0, "deg", "GenHel blade collective (root of its twist "
+                                             "table) minus the rotor component's collective, for the GenHel "
+                                             "stabilator schedule", low=-45.0, high=45.0),
     },
     "fin": {
         "enabled": Field("bool", True, description="include the vertical fin"),
@@ -90,6 +94,8 @@ SCHEMAS: dict[str, dict[str, Field]] = {
     "interference": {
         "enabled": Field("bool", True, description="include fuselage-on-tail interference"),
         "table": Field("path", description="GenHel interference tables"),
+        "main_rotor_wake": Field("bool", False, description="main-rotor wake on the fuselage and stabilator "
+                                 "(GenHel EK tables of the same file; needs the main-rotor inputs)"),
     },
     "tail_rotor": {
         "enabled": Field("bool", True, description="include the tail rotor"),
@@ -145,6 +151,8 @@ class AircraftDefinition:
     fin_incidence: float
     interference: TailInterference
     tail_rotor: TailRotor | None
+    rotor_wake: MainRotorWake | None = None
+    collective_datum_offset: float = 0.0
     sections: dict[str, dict[str, Any]] = field(repr=False, default_factory=dict)
 
     def body_position(self, station: np.ndarray) -> np.ndarray:
@@ -157,8 +165,13 @@ def station_to_body(station, cg_station) -> np.ndarray:
     return np.array([-(fs - fs0), bl - bl0, -(wl - wl0)])
 
 
-def load_definition(path: str | Path | None = None) -> AircraftDefinition:
-    """Load and validate an aircraft definition TOML (default: the shipped UH-60A)."""
+def load_definition(path: str | Path | None = None, gross_mass: float | None = None,
+                    gross_cg: np.ndarray | None = None) -> AircraftDefinition:
+    """Load and validate an aircraft definition TOML (default: the shipped UH-60A).
+
+    ``gross_mass`` (kg, with the main-rotor blades) and ``gross_cg`` ([FS, BL, WL] in m) replace the
+    file's values: a flight condition's loading. The inertia is the file's (a c.g. or weight
+    change of a few per cent changes it by less than the uncertainty of the published values)."""
     path = Path(path) if path is not None else default_definition_path()
     raw = load_toml(path)
     where = str(path)
@@ -175,9 +188,9 @@ def load_definition(path: str | Path | None = None) -> AircraftDefinition:
             sec[name] = validate(raw.get(name, {}), SCHEMAS[name], f"{where} [{name}]", base)
 
     mass_s = sec["mass"]
-    gross_cg = np.array(mass_s["gross_cg"])
+    gross_cg = np.array(mass_s["gross_cg"] if gross_cg is None else gross_cg, dtype=float)
     hub_station = np.array(rotor.hub_location)
-    mass = mass_s["gross_mass"]
+    mass = mass_s["gross_mass"] if gross_mass is None else float(gross_mass)
     cg = gross_cg.copy()
     if mass_s["remove_blades"]:
         blades = rotor.number_of_blades * rotor.blade_mass
@@ -217,6 +230,12 @@ def load_definition(path: str | Path | None = None) -> AircraftDefinition:
 
     int_s = sec["interference"]
     interference = TailInterference(int_s["table"] if int_s["enabled"] else None)
+    rotor_wake = None
+    if int_s["enabled"] and int_s["main_rotor_wake"]:
+        try:
+            rotor_wake = MainRotorWake(int_s["table"])
+        except ValueError as exc:
+            raise ConfigError(f"{where} [interference] main_rotor_wake = true: {exc}") from None
 
     tr_s = sec["tail_rotor"]
     tail_rotor = None
@@ -237,4 +256,4 @@ def load_definition(path: str | Path | None = None) -> AircraftDefinition:
         shaft_tilt=rotor.shaft_tilt, shaft_lateral_tilt=rotor.shaft_lateral_tilt,
         main_rotor=rotor, fuselage=fuselage, stabilator=stabilator, stabilator_incidence_limits=limits,
         fin=fin, fin_incidence=fin_s["incidence_deg"] * DEG, interference=interference, tail_rotor=tail_rotor,
-        sections=sec)
+        sections=sec, rotor_wake=rotor_wake, collective_datum_offset=stab_s["collective_datum_offset_deg"] * DEG)

@@ -44,16 +44,18 @@ from typing import Any
 import numpy as np
 
 from ..common.atmosphere import isa
-from ..common.component import ComponentModel, ParameterError, StepError, Variable
+from ..common.component import ComponentModel, InputError, ParameterError, StepError, Variable
 from ..common.config import ConfigError, data_dir
 from ..common.frames import dcm_body_from_quat, dcm_body_from_ned, dcm_shaft_from_body, euler_from_dcm, \
     quat_from_euler
 from .aerodynamics import fuselage_angles
 from .definition import AircraftDefinition, load_definition
+from .rotor_wake import collective_stick_percent, stabilator_incidence_genhel
 from .rigid_body import POSITION, QUATERNION, RATES, STATE_SIZE, VELOCITY, RigidBody, cross3, initial_state, \
     rk4_integrate
 
 MODES = ("free", "prescribed")
+STABILATOR_SCHEDULES = ("fixed", "genhel")
 DEFAULT_DEFINITION = "uh60a/uh60a.toml"
 
 # name: (unit, description, low, high) for the real-valued parameters, in constructor order.
@@ -108,11 +110,14 @@ class FuselageModel(ComponentModel):
                  airspeed: float = 0.0, flight_path_angle: float = 0.0, sideslip: float = 0.0,
                  turn_rate: float = 0.0, pitch: float = 0.0, roll: float = 0.0, heading: float = 0.0,
                  x_n0: float = 0.0, y_e0: float = 0.0, altitude: float = 0.0, temperature_offset: float = 0.0,
-                 stabilator_incidence: float = 0.0, max_substep: float = 0.002, **unknown: Any):
+                 stabilator_incidence: float = 0.0, max_substep: float = 0.002,
+                 stabilator_schedule: str = "fixed", gross_mass: float | None = None, gross_cg=None,
+                 **unknown: Any):
         if unknown:
             name = sorted(unknown)[0]
             raise ParameterError(f"unknown parameter {name!r} = {unknown[name]!r}; allowed parameters are "
-                                 f"definition, mode, {', '.join(REAL_PARAMETERS)}")
+                                 f"definition, mode, stabilator_schedule, gross_mass, gross_cg, "
+                                 f"{', '.join(REAL_PARAMETERS)}")
         if not isinstance(definition, str) or not definition:
             raise ParameterError(f"parameter definition = {definition!r} is not allowed: must be a non-empty "
                                  "path to an aircraft definition TOML (relative paths also searched in fmus/data)")
@@ -129,10 +134,28 @@ class FuselageModel(ComponentModel):
             if not ok:
                 raise ParameterError(f"parameter {name} = {value!r} is not allowed: must be a number in "
                                      f"[{low:g}, {high:g}] {unit}")
+        if stabilator_schedule not in STABILATOR_SCHEDULES:
+            raise ParameterError(f"parameter stabilator_schedule = {stabilator_schedule!r} is not allowed: must be "
+                                 f"one of {', '.join(map(repr, STABILATOR_SCHEDULES))}")
+        if gross_mass is not None and not (isinstance(gross_mass, (int, float)) and not isinstance(gross_mass, bool)
+                                           and math.isfinite(gross_mass) and 100.0 <= gross_mass <= 1e6):
+            raise ParameterError(f"parameter gross_mass = {gross_mass!r} is not allowed: must be a number in "
+                                 "[100, 1e6] kg (the gross mass with the main-rotor blades)")
+        if gross_cg is not None:
+            cg = np.asarray(gross_cg, dtype=float).ravel() if not isinstance(gross_cg, str) else np.array([np.nan])
+            if cg.shape != (3,) or not np.all(np.isfinite(cg)) or np.max(np.abs(cg)) > 100.0:
+                raise ParameterError(f"parameter gross_cg = {gross_cg!r} is not allowed: must be three numbers "
+                                     "[FS, BL, WL] in m (station coordinates, within +-100 m)")
+            gross_cg = cg
         try:
-            self.definition: AircraftDefinition = load_definition(_resolve_definition(definition))
+            self.definition: AircraftDefinition = load_definition(_resolve_definition(definition), gross_mass,
+                                                                  gross_cg)
         except ConfigError as exc:
             raise ParameterError(f"parameter definition = {definition!r}: {exc}") from None
+        self.stabilator_schedule = stabilator_schedule
+        self.gross_mass = float(self.definition.sections["mass"]["gross_mass"] if gross_mass is None else gross_mass)
+        self.gross_cg = np.array(self.definition.sections["mass"]["gross_cg"] if gross_cg is None else gross_cg,
+                                 dtype=float)
         d = self.definition
         lo, hi = d.stabilator_incidence_limits
         if not lo <= stabilator_incidence <= hi:
@@ -143,13 +166,10 @@ class FuselageModel(ComponentModel):
         self.params = {k: float(v) for k, v in values.items()}
         p = self.params
         try:
-            self.velocity0 = steady_body_velocity(p["airspeed"], p["flight_path_angle"], p["sideslip"],
-                                                  p["pitch"], p["roll"])
+            self._set_attitude(p["pitch"], p["roll"])
         except ValueError as exc:
             raise ParameterError(f"parameter flight_path_angle = {flight_path_angle!r} is not allowed with pitch = "
                                  f"{pitch!r}, roll = {roll!r}, sideslip = {sideslip!r}: {exc}") from None
-        c_bn0 = dcm_body_from_ned(p["roll"], p["pitch"], p["heading"])
-        self.omega0 = p["turn_rate"] * c_bn0[:, 2]
         self.body = RigidBody(d.mass, d.inertia, d.gravity)
         self.c_sb = dcm_shaft_from_body(d.shaft_tilt, d.shaft_lateral_tilt)
         self.c_bs = self.c_sb.T
@@ -164,6 +184,9 @@ class FuselageModel(ComponentModel):
         self.hub_force = np.zeros(3)
         self.hub_moment = np.zeros(3)
         self.tail_theta0 = 0.0
+        self.rotor_v0 = 0.0              # main-rotor mean induced velocity (m/s, down), wake interference
+        self.rotor_beta1c = 0.0          # main-rotor longitudinal flapping (rad), wake skew
+        self.rotor_theta0 = 0.0          # main-rotor collective (rad), stabilator schedule
         self.time = 0.0
         self.time0 = 0.0
         self.state = initial_state([p["x_n0"], p["y_e0"], -p["altitude"]], self.velocity0,
@@ -173,8 +196,17 @@ class FuselageModel(ComponentModel):
 
     # --- metadata -------------------------------------------------------------------------
     def _static_attributes(self) -> set[str]:
-        return {"_variables", "definition", "body", "c_sb", "c_bs", "params", "velocity0", "omega0", "air0",
-                "definition_name", "mode", "_n_outputs"}
+        return {"_variables", "definition", "body", "c_sb", "c_bs", "params", "air0",
+                "definition_name", "mode", "_n_outputs", "stabilator_schedule", "gross_mass", "gross_cg"}
+
+    def _set_attitude(self, pitch: float, roll: float) -> None:
+        """The held attitude of the steady flight condition: body velocity and rates follow
+        (ValueError when no angle of attack gives the flight-path angle at this attitude)."""
+        p = self.params
+        self.velocity0 = steady_body_velocity(p["airspeed"], p["flight_path_angle"], p["sideslip"], pitch, roll)
+        self.attitude = np.array([pitch, roll], dtype=float)
+        c_bn0 = dcm_body_from_ned(roll, pitch, p["heading"])
+        self.omega0 = p["turn_rate"] * c_bn0[:, 2]
 
     def _build_variables(self) -> list[Variable]:
         v: list[Variable] = [
@@ -182,6 +214,12 @@ class FuselageModel(ComponentModel):
                      self.definition_name, "String"),
             Variable("mode", "parameter", "", "free: integrate the 6-DOF motion; prescribed: hold the steady "
                      "flight condition and output the trim residuals", self.mode, "String"),
+            Variable("stabilator_schedule", "parameter", "", "fixed: the parameter stabilator_incidence; genhel: "
+                     "the UH-60A schedule (collective, airspeed, pitch rate)", self.stabilator_schedule, "String"),
+            Variable("gross_mass", "parameter", "kg", "gross mass with the main-rotor blades", self.gross_mass),
+            *[Variable(f"gross_cg[{i + 1}]", "parameter", "m", f"c.g. of the gross mass, station coordinate "
+                       f"{axis}", float(self.gross_cg[i])) for i, axis in enumerate(("FS (aft)", "BL (starboard)",
+                                                                                       "WL (up)"))],
         ]
         for name, (unit, desc, _, _) in REAL_PARAMETERS.items():
             v.append(Variable(name, "parameter", unit, desc, self.params[name]))
@@ -193,6 +231,16 @@ class FuselageModel(ComponentModel):
                               f"the hub centre, shaft frame S component {i + 1}", 0.0))
         v.append(Variable("tail.theta0", "input", "rad", "tail-rotor collective pitch at the reference radius "
                           "(before delta-3)", 0.0))
+        v.append(Variable("attitude.pitch", "input", "rad", "prescribed mode: pitch attitude theta held (a trim "
+                          "unknown); free mode: not used", self.params["pitch"]))
+        v.append(Variable("attitude.roll", "input", "rad", "prescribed mode: roll attitude phi held (a trim "
+                          "unknown); free mode: not used", self.params["roll"]))
+        v.append(Variable("main_rotor.v0", "input", "m/s", "main-rotor mean induced velocity, positive down "
+                          "(wake on the fuselage and stabilator; 0: no wake)", 0.0))
+        v.append(Variable("main_rotor.beta1c", "input", "rad", "main-rotor longitudinal flapping beta_1c "
+                          "(tip-path-plane tilt, for the wake skew)", 0.0))
+        v.append(Variable("main_rotor.theta0", "input", "rad", "main-rotor collective (for the stabilator "
+                          "schedule)", 0.0))
         out = [
             ("u", "m/s", "body x velocity of the c.g. (relative to air and earth)"),
             ("v", "m/s", "body y velocity of the c.g."),
@@ -222,6 +270,9 @@ class FuselageModel(ComponentModel):
             ("aero.airspeed", "m/s", "true airspeed"),
             ("aero.alpha", "rad", "fuselage angle of attack atan2(w, |u|)"),
             ("aero.beta", "rad", "sideslip angle atan2(v, sqrt(u^2+w^2))"),
+            ("stabilator.incidence", "rad", "stabilator incidence in use, trailing edge down positive"),
+            ("tail.power", "W", "tail-rotor shaft power"),
+            ("main_rotor.chi", "rad", "main-rotor wake skew from the tip-path plane (wake interference)"),
         ]
         for name, unit, desc in out:
             v.append(Variable(name, "output", unit, desc, 0.0))
@@ -242,6 +293,19 @@ class FuselageModel(ComponentModel):
         self.hub_force = u[0:3].copy()
         self.hub_moment = u[3:6].copy()
         self.tail_theta0 = float(u[6])
+        self.rotor_v0, self.rotor_beta1c, self.rotor_theta0 = float(u[9]), float(u[10]), float(u[11])
+        if self.mode == "prescribed" and (u[7] != self.attitude[0] or u[8] != self.attitude[1]):
+            if abs(u[7]) > 1.5 or abs(u[8]) > 1.5:
+                raise InputError(f"inputs attitude.pitch, attitude.roll = {u[7]!r}, {u[8]!r} rad: each must be "
+                                 "within +-1.5 rad")
+            try:
+                self._set_attitude(float(u[7]), float(u[8]))
+            except ValueError as exc:
+                raise InputError(f"inputs attitude.pitch, attitude.roll = {u[7]!r}, {u[8]!r} rad: {exc} "
+                                 f"(flight-path angle {self.params['flight_path_angle']!r} rad)") from None
+            self.state[VELOCITY] = self.velocity0
+            self.state[RATES] = self.omega0
+            self._advance_prescribed(self.time - self.time0)
 
     # --- physics --------------------------------------------------------------------------
     def _tail_rotor_velocity(self, velocity: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -254,12 +318,14 @@ class FuselageModel(ComponentModel):
         d = self.definition
         force = self.c_bs @ self.hub_force
         moment = self.c_bs @ self.hub_moment + cross3(d.hub_position, force)
+        wake_fuselage, wake_tail, _ = self._rotor_wake(velocity, omega)
         if d.fuselage is not None:
-            f, m = d.fuselage.loads(velocity, omega, density)
+            f, m = d.fuselage.loads(velocity + wake_fuselage, omega, density)
             force, moment = force + f, moment + m
         free = d.interference.freestream(velocity)
         if d.stabilator is not None:
-            f, m, _ = d.stabilator.loads(free.stabilator, omega, density, self.params["stabilator_incidence"])
+            incidence = self.stabilator_incidence(velocity, omega, density)
+            f, m, _ = d.stabilator.loads(free.stabilator + wake_tail, omega, density, incidence)
             force, moment = force + f, moment + m
         if d.fin is not None:
             f, m, _ = d.fin.loads(free.fin, omega, density, d.fin_incidence)
@@ -271,6 +337,26 @@ class FuselageModel(ComponentModel):
                                       self.tail_theta0, density)
             force, moment = force + tail.force, moment + tail.moment
         return force, moment, tail
+
+    def _rotor_wake(self, velocity: np.ndarray, omega: np.ndarray):
+        """Main-rotor wake velocities on the fuselage and the stabilator (body axes) and the skew."""
+        d = self.definition
+        if d.rotor_wake is None or self.rotor_v0 == 0.0:
+            return np.zeros(3), np.zeros(3), 0.0
+        hub_velocity = self.c_sb @ (velocity + cross3(omega, d.hub_position))
+        tip_speed = d.main_rotor.rotor_speed * d.main_rotor.radius
+        return d.rotor_wake.velocities(hub_velocity, self.rotor_v0, self.rotor_beta1c, tip_speed)
+
+    def stabilator_incidence(self, velocity: np.ndarray, omega: np.ndarray, density: float) -> float:
+        """The parameter's incidence, or GenHel's schedule at the current collective, equivalent
+        airspeed and pitch rate (lateral acceleration not used: zero in trim)."""
+        if self.stabilator_schedule == "fixed":
+            return self.params["stabilator_incidence"]
+        d = self.definition
+        stick = collective_stick_percent(self.rotor_theta0 + d.collective_datum_offset)
+        equivalent_airspeed = float(np.linalg.norm(velocity)) * math.sqrt(density / 1.225)
+        lo, hi = d.stabilator_incidence_limits
+        return min(max(stabilator_incidence_genhel(stick, equivalent_airspeed, float(omega[1])), lo), hi)
 
     def _free_derivative(self, x: np.ndarray) -> np.ndarray:
         force, moment, tail = self._loads(x[VELOCITY], x[RATES], x[STATE_SIZE], self.density)
@@ -311,7 +397,8 @@ class FuselageModel(ComponentModel):
     def _advance_prescribed(self, tau: float) -> None:
         """Position and heading on the steady helix after time tau (closed form)."""
         p = self.params
-        c_bn0 = dcm_body_from_ned(p["roll"], p["pitch"], p["heading"])
+        pitch, roll = self.attitude
+        c_bn0 = dcm_body_from_ned(roll, pitch, p["heading"])
         v_ned0 = c_bn0.T @ self.velocity0
         rate = p["turn_rate"]
         angle = rate * tau
@@ -320,7 +407,7 @@ class FuselageModel(ComponentModel):
         a, b = v_ned0[0], v_ned0[1]
         self.state[POSITION] = [p["x_n0"] + a * s1 - b * c1, p["y_e0"] + a * c1 + b * s1,
                                 -p["altitude"] + v_ned0[2] * tau]
-        self.state[QUATERNION] = quat_from_euler(p["roll"], p["pitch"], p["heading"] + angle)
+        self.state[QUATERNION] = quat_from_euler(roll, pitch, p["heading"] + angle)
 
     # --- outputs --------------------------------------------------------------------------
     def evaluate(self) -> dict[str, Any]:
@@ -359,7 +446,10 @@ class FuselageModel(ComponentModel):
             e["hub_v"], e["hub_omega"], e["hub_a"], e["hub_alpha"], e["hub_g"],
             e["residual_f"], e["residual_m"],
             [tail.thrust if tail else 0.0, tail.torque if tail else 0.0, self.lambda_i,
-             float(np.linalg.norm(x[VELOCITY])), alpha, beta],
+             float(np.linalg.norm(x[VELOCITY])), alpha, beta,
+             self.stabilator_incidence(x[VELOCITY], x[RATES], self.density),
+             (tail.torque * self.definition.tail_rotor.data.rotor_speed) if tail else 0.0,
+             self._rotor_wake(x[VELOCITY], x[RATES])[2]],
         ])
         if out.size != self._n_outputs:
             raise StepError(f"internal: {out.size} outputs computed for {self._n_outputs} declared")

@@ -168,6 +168,10 @@ class InflowModel(ComponentModel):
         labels += ["unused (0)"] * (STATE_OUTPUTS - len(labels))
         v += [Variable(f"state[{i + 1}]", "output", "1", f"inflow state {i + 1}: {lab}")
               for i, lab in enumerate(labels)]
+        # the mean induced velocity in m/s: what airframe components (main-rotor wake on the
+        # fuselage and empennage) consume, without a unit conversion in the master
+        v.append(Variable("v0", "output", "m/s", "momentum-consistent mean induced velocity, positive down "
+                          "(lambda0 times the tip speed)"))
         return v
 
     def _static_attributes(self) -> set[str]:
@@ -263,7 +267,8 @@ class InflowModel(ComponentModel):
         out[nbk:nbk + 4] = (self._lambda_mean, lam1c, lam1s, self._chi)
         x = self.states()
         out[nbk + 4:nbk + 4 + x.size] = x
+        out[-1] = self._lambda_mean * self.rotor_speed * self.rotor_radius
         return out
 
     def _n_outputs(self) -> int:
-        return self.blades * self.stations + 4 + STATE_OUTPUTS
+        return self.blades * self.stations + 4 + STATE_OUTPUTS + 1

@@ -46,8 +46,11 @@ from .lb_parameters import load_parameters
 from .leishman_beddoes import LBAirfoil, LeishmanBeddoes
 from .modes import steady_deflection
 from .section_flow import airloads, chord_axis_total, section_flow
+from .section_loads import SectionLoadStations
 
 DEFAULT_DEFINITION = "uh60a/uh60a.toml"
+N_LOAD_STATIONS = 5
+DEFAULT_LOAD_R_OVER_R = (0.2, 0.35, 0.5, 0.65, 0.8)
 AERODYNAMICS = ("unsteady", "quasi-steady")
 HUB_INPUTS = (("hub.v", "m/s", "hub velocity relative to the air, shaft frame S"),
               ("hub.omega", "rad/s", "hub angular velocity (non-rotating), frame S"),
@@ -83,20 +86,29 @@ class RotorModel(ComponentModel):
                  rotor_speed: float = 27.0, air_density: float = 1.225, speed_of_sound: float = 340.294,
                  station_r=None, monitored_r_over_R: float = 0.865, blade_basis: str = "modal",
                  n_modes: int = 8, blade_elements: int = 0, substeps: int = 1, aerodynamics: str = "unsteady",
-                 shed_wake: int = 0, tip_loss_factor: float = 1.0, initial_azimuth: float = 0.0,
-                 newton_tolerance: float = 1e-7, lag_damper: float = -1.0):
+                 shed_wake: int = 0, tip_loss_factor: float | None = None, initial_azimuth: float = 0.0,
+                 newton_tolerance: float = 1e-7, lag_damper: float = -1.0, swashplate_phase: float | None = None,
+                 load_r_over_R=None):
         self.n_blades, self.n_stations = int(blades), int(stations)
         if not 1 <= self.n_blades <= 8:
             raise ParameterError(f"blades = {blades!r}: must be an integer in 1..8")
         if not 1 <= self.n_stations <= 100:
             raise ParameterError(f"stations = {stations!r}: must be an integer in 1..100")
+        try:
+            main = load_main_rotor(_resolve(definition, "definition"))
+        except ConfigError as exc:
+            raise ParameterError(f"parameter definition = {definition!r}: {exc}") from None
+        # the definition's tip loss and swashplate phase unless given
+        tip_loss_factor = main.tip_loss_factor if tip_loss_factor is None else tip_loss_factor
+        swashplate_phase = main.swashplate_phase if swashplate_phase is None else swashplate_phase
         checks = [("rotor_speed", rotor_speed, 1.0, 1000.0, "rad/s"), ("air_density", air_density, 0.0, 2.0, "kg/m3"),
                   ("speed_of_sound", speed_of_sound, 200.0, 400.0, "m/s"),
                   ("monitored_r_over_R", monitored_r_over_R, 0.0, 1.0, "-"),
                   ("tip_loss_factor", tip_loss_factor, 0.8, 1.0, "-"),
                   ("initial_azimuth", initial_azimuth, -2 * math.pi, 2 * math.pi, "rad"),
                   ("newton_tolerance", newton_tolerance, 1e-12, 1e-3, "-"),
-                  ("lag_damper", lag_damper, -1.0, 1e6, "N m s/rad (negative: the blade definition's)")]
+                  ("lag_damper", lag_damper, -1.0, 1e6, "N m s/rad (negative: the blade definition's)"),
+                  ("swashplate_phase", swashplate_phase, -math.pi / 2, math.pi / 2, "rad")]
         for name, value, lo, hi, unit in checks:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
                 raise ParameterError(f"parameter {name} = {value!r} is not allowed: must be in [{lo:g}, {hi:g}] {unit}")
@@ -118,11 +130,14 @@ class RotorModel(ComponentModel):
         self.tip_loss_factor, self.initial_azimuth = float(tip_loss_factor), float(initial_azimuth)
         self.newton_tolerance = float(newton_tolerance)
         self.lag_damper = float(lag_damper)
-
-        try:
-            main = load_main_rotor(_resolve(definition, "definition"))
-        except ConfigError as exc:
-            raise ParameterError(f"parameter definition = {definition!r}: {exc}") from None
+        self.swashplate_phase = float(swashplate_phase)
+        if load_r_over_R is None:
+            load_r_over_R = DEFAULT_LOAD_R_OVER_R
+        self.load_r_over_R = np.asarray(load_r_over_R, dtype=float).ravel() if not isinstance(load_r_over_R, str) \
+            else np.array([np.nan])
+        if self.load_r_over_R.shape != (N_LOAD_STATIONS,) or not np.all(np.isfinite(self.load_r_over_R)):
+            raise ParameterError(f"parameter load_r_over_R = {load_r_over_R!r} is not allowed: must be "
+                                 f"{N_LOAD_STATIONS} numbers r/R on the elastic blade")
         self.main_rotor = main
         blade_def = load_blade_definition(main.blade)
         from dataclasses import replace
@@ -148,6 +163,11 @@ class RotorModel(ComponentModel):
             raise ParameterError(f"parameter station_r = {self.station_r.tolist()}: must increase strictly and lie "
                                  f"between the hinge ({blade_def.hinge_offset} m) and the tip ({self.radius} m)")
         self.blade = ElasticBlade(blade_def, self.rotor_speed, self.n_blades)
+        if not np.all((self.load_r_over_R * self.radius > blade_def.hinge_offset)
+                      & (self.load_r_over_R <= 1.0)):
+            raise ParameterError(f"parameter load_r_over_R = {self.load_r_over_R.tolist()} is not allowed: each "
+                                 f"must lie on the elastic blade, in ({blade_def.hinge_offset / self.radius:.4f}, 1]")
+        self._section_loads = SectionLoadStations(self.blade, self.load_r_over_R * self.radius)
         props = blade_def.properties
         self.chord = props("chord_m", self.station_r)
         if np.any(self.chord <= 0):
@@ -220,9 +240,13 @@ class RotorModel(ComponentModel):
                       "convergence (small enough for a periodic trim, see blade_dynamics)", self.newton_tolerance),
              Variable("lag_damper", P, "N.m.s/rad", "linear lag damper at the hinge (negative: the blade "
                       "definition's value)", self.lag_damper),
+             Variable("swashplate_phase", P, "rad", "swashplate phase: blade pitch theta0 + theta1c cos(psi + phase) "
+                      "+ theta1s sin(psi + phase) (default: the definition's)", self.swashplate_phase),
+             *array_variables("load_r_over_R", (N_LOAD_STATIONS,), P, "1", "radius r/R of the blade-1 section-load "
+                              "output", self.load_r_over_R),
              Variable("theta0", "input", "rad", "collective pitch"),
-             Variable("theta1c", "input", "rad", "lateral cyclic pitch (cos psi)"),
-             Variable("theta1s", "input", "rad", "longitudinal cyclic pitch (sin psi)")]
+             Variable("theta1c", "input", "rad", "lateral cyclic (swashplate; cos(psi + swashplate_phase))"),
+             Variable("theta1s", "input", "rad", "longitudinal cyclic (swashplate; sin(psi + swashplate_phase))")]
         for name, unit, desc in HUB_INPUTS:
             v += array_variables(name, (3,), "input", unit, desc)
         v += array_variables("lambda_i", (B, K), "input", "m/s", "induced velocity, positive down")
@@ -240,6 +264,18 @@ class RotorModel(ComponentModel):
               Variable("CT", "output", "1", "aerodynamic thrust coefficient T/(rho pi R^2 (Omega R)^2)"),
               Variable("CQ", "output", "1", "aerodynamic torque coefficient Q/(rho pi R^3 (Omega R)^2)"),
               Variable("power", "output", "W", "aerodynamic power Q Omega")]
+        v += [Variable("beta0", "output", "rad", "coning: multiblade mean of the tip flap angles"),
+              Variable("beta1c", "output", "rad", "longitudinal flapping: multiblade cos psi harmonic of the tip flap "
+                       "angles (positive: tip-path plane tilted forward)"),
+              Variable("beta1s", "output", "rad", "lateral flapping: multiblade sin psi harmonic of the tip flap "
+                       "angles (positive: tilted to port)"),
+              Variable("pitch.theta0", "output", "rad", "blade collective pitch (the input theta0)"),
+              Variable("pitch.theta1c", "output", "rad", "blade pitch cos psi harmonic (after the swashplate phase)"),
+              Variable("pitch.theta1s", "output", "rad", "blade pitch sin psi harmonic (after the swashplate phase)")]
+        for base, desc in (("load.flap", "flap bending moment (tip up positive)"),
+                           ("load.chord", "chord bending moment (tip towards the leading edge positive)"),
+                           ("load.torsion", "torsion moment (nose up positive)")):
+            v += array_variables(base, (N_LOAD_STATIONS,), "output", "N.m", f"blade 1 section {desc} at load_r_over_R")
         return v
 
     def _static_attributes(self) -> set[str]:
@@ -263,8 +299,15 @@ class RotorModel(ComponentModel):
     def _azimuth(self, t: float) -> np.ndarray:
         return self.initial_azimuth + self.rotor_speed * t + 2.0 * np.pi * np.arange(self.n_blades) / self.n_blades
 
+    def blade_pitch_harmonics(self) -> tuple[float, float]:
+        """(theta1c, theta1s) of the blade pitch: the swashplate cyclic rotated by the phase."""
+        _, t1c, t1s = self.theta
+        c, s = math.cos(self.swashplate_phase), math.sin(self.swashplate_phase)
+        return t1c * c + t1s * s, t1s * c - t1c * s
+
     def _pitch(self, psi: np.ndarray):
-        t0, t1c, t1s = self.theta
+        t0 = self.theta[0]
+        t1c, t1s = self.blade_pitch_harmonics()
         c, s = np.cos(psi), np.sin(psi)
         w = self.rotor_speed
         return t0 + t1c * c + t1s * s, w * (-t1c * s + t1s * c), -w * w * (t1c * c + t1s * s)
@@ -321,6 +364,7 @@ class RotorModel(ComponentModel):
         # the stations and the tip (for the tip deflection outputs) in one call
         kin = self.blade.section_kinematics(q, qd, self._r_with_tip, pitch, self._hub(psi), t, rate)
         self._tip = (kin.position[0, -1].copy(), float(kin.elastic_twist[0, -1]))
+        self._tip_all = kin.position[:, -1].copy()           # every blade's tip, for the flapping outputs
         kin = type(kin)(**{k: (getattr(kin, k)[:, :-1] if getattr(kin, k) is not None else None)
                            for k in kin.__dataclass_fields__})
         flow = section_flow(kin.velocity_absolute, kin.T_dr, self.lambda_i, kin.pitch_rate, self.chord,
@@ -364,11 +408,26 @@ class RotorModel(ComponentModel):
 
         mach2 = self._flow.mach ** 2
         tip_position, tip_twist = self._tip
+        extra = self._flapping_and_loads(psi, q, pitch)
         self._y = np.concatenate([F_s, M_s, np.mod(psi, 2 * np.pi), Ln.ravel(),
                                   [monitored(mach2 * c.cn), monitored(mach2 * c.cm), monitored(mach2 * c.cc),
                                    monitored(self._flow.alpha),
                                    tip_position[2], tip_position[1], tip_twist,
-                                   thrust / norm, torque / (norm * self.radius), torque * self.rotor_speed]])
+                                   thrust / norm, torque / (norm * self.radius), torque * self.rotor_speed],
+                                  extra])
+
+    def _flapping_and_loads(self, psi: np.ndarray, q: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+        """Multiblade flapping of the tip flap angles, blade pitch harmonics, blade-1 section loads."""
+        tip = self._tip_all
+        beta = np.arctan2(tip[:, 2], tip[:, 0] - self.blade.hinge_offset)
+        B = self.n_blades
+        beta0 = float(np.mean(beta))
+        beta1c = float(2.0 / B * np.sum(beta * np.cos(psi))) if B > 2 else 0.0
+        beta1s = float(2.0 / B * np.sum(beta * np.sin(psi))) if B > 2 else 0.0
+        t1c, t1s = self.blade_pitch_harmonics()
+        loads = self._section_loads.moments(q[:1], pitch[:1])[0]            # (S, 3), blade 1
+        return np.concatenate([[beta0, beta1c, beta1s, self.theta[0], t1c, t1s], loads[:, 0], loads[:, 1],
+                               loads[:, 2]])
 
     @staticmethod
     def _kin_C_rs(psi: np.ndarray) -> np.ndarray:
