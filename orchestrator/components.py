@@ -86,6 +86,13 @@ class InProcess:
     def set_state(self, state: Any) -> None:
         self.model.set_state(state)
 
+    def export_state(self) -> Any:
+        """The state, detached from this instance (for another instance of the same model)."""
+        return self.model.get_state()
+
+    def import_state(self, state: Any) -> None:
+        self.model.set_state(state)
+
     def terminate(self) -> None:
         pass
 
@@ -238,6 +245,22 @@ class FmuComponent:
 
     def set_state(self, state: Any) -> None:
         self._call("setFMUstate", lambda: self._fmu.setFMUstate(state))
+
+    def export_state(self) -> bytes:
+        """The serialised FMU state (fmi2SerializeFMUstate), loadable into another instance of the
+        same FMU with ``import_state``."""
+        state = self.get_state()
+        try:
+            return bytes(self._call("serializeFMUstate", lambda: self._fmu.serializeFMUstate(state)))
+        finally:
+            self._call("freeFMUstate", lambda: self._fmu.freeFMUstate(state))
+
+    def import_state(self, blob: bytes) -> None:
+        state = self._call("deSerializeFMUstate", lambda: self._fmu.deSerializeFMUstate(blob))
+        try:
+            self.set_state(state)
+        finally:
+            self._call("freeFMUstate", lambda: self._fmu.freeFMUstate(state))
 
     def terminate(self) -> None:
         fmu, self._fmu = self._fmu, None

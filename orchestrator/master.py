@@ -226,6 +226,7 @@ def build_master(spec: SystemSpec, fmu_dir: str | Path = "helicosim_fmus", backe
     """Instantiate every component of ``spec`` (``backend`` overrides each component's) and wire them."""
     s = spec.settings
     comps = {}
+    share_flight_condition(spec)
     share_rotor_parameters(spec)
     paths = fmu_paths(spec, fmu_dir, backend, progress)
     try:
@@ -240,6 +241,43 @@ def build_master(spec: SystemSpec, fmu_dir: str | Path = "helicosim_fmus", backe
         for c in comps.values():
             c.terminate()
         raise
+
+
+def _agree(key: str, given: Any, value: float, where: str, source: str, rtol: float = 1e-6) -> None:
+    if given is not None and not (isinstance(given, (int, float)) and abs(float(given) - value) <= rtol * abs(value)):
+        raise ConfigError(f"[components.{where}.parameters] {key} = {given!r} disagrees with {source} ({value:.6g}); "
+                          "give one value or leave it out")
+
+
+def share_flight_condition(spec: SystemSpec) -> None:
+    """Quantities the system, the fuselage and the rotor components share must agree: the rotor
+    speed of ``[system]`` reaches the rotor and inflow (they turn at it); with a fuselage, its
+    atmosphere (ISA at ``altitude`` with ``temperature_offset``) gives the rotor's and inflow's air
+    density and speed of sound. What a component is not given is filled in; what it is given must
+    agree (relative 1e-6), else a ConfigError names both."""
+    from fmus.common.atmosphere import isa
+
+    omega = spec.settings["rotor_speed"]
+    for c in spec.components.values():
+        if c.model in ("rotor", "inflow"):
+            _agree("rotor_speed", c.parameters.get("rotor_speed"), omega, c.name, "[system] rotor_speed")
+            c.parameters.setdefault("rotor_speed", omega)
+    fuselages = [c for c in spec.components.values() if c.model == "fuselage"]
+    if len(fuselages) != 1:
+        return
+    p = fuselages[0].parameters
+    try:
+        air = isa(float(p.get("altitude", 0.0)), float(p.get("temperature_offset", 0.0)))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"[components.{fuselages[0].name}.parameters] altitude/temperature_offset: {exc}") from None
+    source = f"the atmosphere of {fuselages[0].name}"
+    for c in spec.components.values():
+        if c.model in ("rotor", "inflow"):
+            _agree("air_density", c.parameters.get("air_density"), air.density, c.name, source)
+            c.parameters.setdefault("air_density", air.density)
+        if c.model == "rotor":
+            _agree("speed_of_sound", c.parameters.get("speed_of_sound"), air.speed_of_sound, c.name, source)
+            c.parameters.setdefault("speed_of_sound", air.speed_of_sound)
 
 
 def share_rotor_parameters(spec: SystemSpec) -> None:

@@ -73,3 +73,86 @@ def plot_rotor_revolution(names: Sequence[str], units: Sequence[str], data: np.n
     out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
     return out
+
+
+def plot_aircraft_trim(doc: dict, table2_rows: list | None, path: str | Path, title: str = "") -> Path:
+    """Airloads at r/R = 0.865 against azimuth (M^2 c_n and M^2 c_m, each also with its mean
+    removed, as the flight-test literature plots them) and, where a reference exists, the Table 2
+    comparison of controls and attitudes."""
+    plt = _pyplot()
+    air = doc["airloads"]
+    psi = np.asarray(air["psi_deg"])
+    rows = 3 if table2_rows else 2
+    fig, axes = plt.subplots(rows, 2, figsize=(12, 3.2 * rows), squeeze=False)
+    for r, (key, label) in enumerate((("M2Cn", "M$^2$c$_n$"), ("M2Cm", "M$^2$c$_m$"))):
+        v = np.asarray(air[key])
+        axes[r][0].plot(psi, v, lw=1.6)
+        axes[r][0].set_ylabel(label)
+        axes[r][1].plot(psi, v - np.mean(v), lw=1.6, color="C1")
+        axes[r][1].set_ylabel(f"{label} - mean")
+        for ax in axes[r]:
+            ax.set_xlim(0, 360)
+            ax.set_xticks(range(0, 361, 90))
+            ax.grid(alpha=0.3)
+            ax.axhline(0.0, color="k", lw=0.6)
+    axes[1][0].set_xlabel("azimuth [deg]")
+    axes[1][1].set_xlabel("azimuth [deg]")
+    axes[0][0].set_title(f"r/R = {air['r_over_R']}")
+    if table2_rows:
+        gs = axes[2][0].get_gridspec()
+        for ax in axes[2]:
+            ax.remove()
+        ax = fig.add_subplot(gs[2, :])
+        labels = [r["quantity"] for r in table2_rows]
+        x = np.arange(len(labels))
+        width = 0.2
+        for k, (key, name) in enumerate((("flight_test", "flight test"), ("UMARC", "UMARC"),
+                                         ("Li_Chen_2010", "Li & Chen 2010"), ("helicosim", "helicosim"))):
+            ax.bar(x + (k - 1.5) * width, [r[key] for r in table2_rows], width, label=name)
+        ax.set_xticks(x)
+        ax.set_xticklabels(labels)
+        ax.set_ylabel("deg")
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.legend(fontsize=8, ncol=4)
+        ax.set_title("Li & Chen 2010 Table 2: controls and attitudes")
+        ax.grid(alpha=0.3, axis="y")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    return out
+
+
+def plot_free_flight(names: Sequence[str], data: np.ndarray, path: str | Path, fuselage: str = "fuselage",
+                     step_time: float | None = None, title: str = "") -> Path:
+    """Attitude, body rates and velocities after the release from trim, and the cyclic input."""
+    plt = _pyplot()
+    col = {n: j for j, n in enumerate(names)}
+    t = data[:, 0] - data[0, 0]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True)
+    panels = ((axes[0][0], ("phi", "theta"), 180 / np.pi, "attitude [deg]"),
+              (axes[0][1], ("p", "q", "r"), 180 / np.pi, "body rates [deg/s]"),
+              (axes[1][0], ("u", "v", "w"), 1.0, "body velocity [m/s]"))
+    for ax, keys, scale, label in panels:
+        for k in keys:
+            ax.plot(t, data[:, col[f"{fuselage}.{k}"]] * scale, lw=1.3, label=k)
+        ax.set_ylabel(label)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    ax = axes[1][1]
+    ax.plot(t, np.degrees(data[:, col["rotor.theta1s (input)"]]), lw=1.3, label="theta1s (swashplate)")
+    ax.set_ylabel("longitudinal cyclic [deg]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    for a in axes[1]:
+        a.set_xlabel("time after release [s]")
+    if step_time is not None:
+        for a in axes.flat:
+            a.axvline(step_time, color="k", lw=0.6, ls="--")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    return out

@@ -57,6 +57,43 @@ def write_atomic_via(path: str | Path, writer) -> Path:
     return path
 
 
+def check_writable(path: str | Path, what: str = "output") -> Path:
+    """Fail before a long run, not after it: the folder of ``path`` must exist (or be creatable)
+    and accept a file; ``path`` itself must not be a folder."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{what} {str(path)!r} is a folder; give a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".check", dir=path.parent)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise ValueError(f"{what} {str(path)!r} cannot be written: {exc.strerror or exc}") from None
+    return path
+
+
+def write_json_atomic(path: str | Path, document) -> Path:
+    """A JSON document, written completely or not at all."""
+    import json
+
+    text = json.dumps(document, indent=1, allow_nan=True)
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w") as fh:
+            fh.write(text + "\n")
+
+    return write_atomic_via(path, write)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    def write(tmp: str) -> None:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+
+    return write_atomic_via(path, write)
+
+
 def read_result_csv(path: str | Path) -> tuple[list[str], list[str], np.ndarray]:
     """Read a file written by ``write_csv_atomic``: (names, units, data)."""
     names, units = [], []

@@ -49,6 +49,8 @@ MAX_STEP_DEG = 5.0
 
 SYSTEM_SCHEMA = {
     "description": Field("str", "", description="what the system is"),
+    "flight_test": Field("str", "", description="flight-test counter the system reproduces (e.g. C8534), "
+                         "for the trim report's comparison"),
     "rotor_speed": Field("float", 27.0, "rad/s", "rotor speed that converts azimuth to time", low=0.0, open_low=True),
     "step_deg": Field("float", 2.0, "deg", "communication step in degrees of azimuth", low=0.0, open_low=True),
     "stop_revolutions": Field("float", 1.0, "rev", "run length in rotor revolutions", low=0.0, open_low=True),

@@ -75,6 +75,7 @@ class TrimResult:
     periodicity: float           # max change between the last two revolutions, normalised
     history: list[dict] = field(default_factory=list)
     measured: np.ndarray | None = None
+    jacobian: np.ndarray | None = None   # the last (Broyden-updated) Jacobian, for a warm start
 
 
 def harmonic_measure(values: np.ndarray, psi: np.ndarray, measure: str) -> float:
@@ -185,7 +186,11 @@ class PeriodicTrim:
                     break
         return r, measured, per, settles
 
-    def solve(self, x0: np.ndarray | None = None, tol: float = 1e-3, max_iterations: int = 12) -> TrimResult:
+    def solve(self, x0: np.ndarray | None = None, tol: float = 1e-3, max_iterations: int = 12,
+              jacobian: np.ndarray | None = None) -> TrimResult:
+        """Newton-Broyden from ``x0``. ``jacobian``: a starting Jacobian (e.g. of a cheaper model of
+        the same problem); it is rebuilt by finite differences when a step along it fails to lower
+        the residual."""
         x = np.array(self.current() if x0 is None else x0, dtype=float)
         lower = np.array([u.lower for u in self.unknowns])
         upper = np.array([u.upper for u in self.unknowns])
@@ -196,10 +201,11 @@ class PeriodicTrim:
                     "settle_evaluations": settles}]
         self.say(f"  trim iteration 0: |residual| = {np.linalg.norm(r):.3e}, periodicity {per:.2e}"
                  f" ({settles} settling evaluations)")
-        jac = None
+        jac = None if jacobian is None else np.array(jacobian, dtype=float)
+        borrowed = jac is not None
         for it in range(1, max_iterations + 1):
             if np.max(np.abs(r)) < tol and per < tol:
-                return TrimResult(True, x, r, it - 1, self.evaluations, per, history, measured)
+                return TrimResult(True, x, r, it - 1, self.evaluations, per, history, measured, jac)
             if jac is None:
                 jac, r = self._jacobian(x, steps)
             try:
@@ -216,9 +222,19 @@ class PeriodicTrim:
                 r_new, m_new, per_new, settles = self.settle(x_new, r_new, m_new, per_new, tol)
                 if np.linalg.norm(r_new) < np.linalg.norm(r) or lam < 0.13:
                     break
+                if borrowed:
+                    break                      # rebuild the borrowed Jacobian rather than halve along it
                 self.master.set_state(start[0])
                 self.time = start[1]
                 lam *= 0.5
+            if borrowed and np.linalg.norm(r_new) >= np.linalg.norm(r):
+                # the borrowed Jacobian points the wrong way here: back to the start, build our own
+                self.master.set_state(start[0])
+                self.time = start[1]
+                self._apply(x)
+                jac, borrowed = None, False
+                self.say(f"  trim iteration {it}: the starting Jacobian did not lower the residual; rebuilding it")
+                continue
             s = x_new - x
             y = r_new - r
             if np.dot(s, s) > 0:
@@ -229,7 +245,7 @@ class PeriodicTrim:
             self.say(f"  trim iteration {it}: |residual| = {np.linalg.norm(r):.3e}, periodicity {per:.2e}"
                      f" ({settles} settling evaluations)")
         converged = bool(np.max(np.abs(r)) < tol and per < tol)
-        return TrimResult(converged, x, r, max_iterations, self.evaluations, per, history, measured)
+        return TrimResult(converged, x, r, max_iterations, self.evaluations, per, history, measured, jac)
 
     def _jacobian(self, x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Forward differences, base point and perturbations all from the same saved state;
