@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from fmus.common.component import ComponentModel, ParameterError, StepError, Variable, array_variables
+from fmus.common.state_format import field
 
 
 class Integrator(ComponentModel):
@@ -34,6 +35,15 @@ class Integrator(ComponentModel):
     def _outputs_array(self):
         return self.x.copy()
 
+    def state_declaration(self):
+        return {"x": field(self.size), "u": field(self.size)}
+
+    def _state_values(self):
+        return {"x": self.x, "u": self.u}
+
+    def _restore_state_values(self, values):
+        self.x, self.u = values["x"], values["u"]
+
 
 class Gain(ComponentModel):
     """y = -k x, direct feed-through (no state)."""
@@ -47,6 +57,7 @@ class Gain(ComponentModel):
                            Variable("label", "parameter", "", "a string parameter", label, type="String"),
                            *array_variables("x", (size,), "input", "m", "position"),
                            *array_variables("y", (size,), "output", "m/s", "rate")]
+        self.size = size
         self.y = np.zeros(size)
         self.x_in = np.zeros(size)
 
@@ -58,6 +69,15 @@ class Gain(ComponentModel):
 
     def _outputs_array(self):
         return -self.k * self.x_in
+
+    def state_declaration(self):
+        return {"y": field(self.size), "x_in": field(self.size)}
+
+    def _state_values(self):
+        return {"y": self.y, "x_in": self.x_in}
+
+    def _restore_state_values(self, values):
+        self.y, self.x_in = values["y"], values["x_in"]
 
 
 class LaggedRotor(ComponentModel):
@@ -87,6 +107,15 @@ class LaggedRotor(ComponentModel):
     def _outputs_array(self):
         return np.array([self.z[0], self.z[1] * np.cos(self.omega * self.t) + self.z[2] * np.sin(self.omega * self.t)])
 
+    def state_declaration(self):
+        return {"z": field(3), "c": field(3), "t": field()}
+
+    def _state_values(self):
+        return {"z": self.z, "c": self.c, "t": np.array(self.t)}
+
+    def _restore_state_values(self, values):
+        self.z, self.c, self.t = values["z"], values["c"], float(values["t"])
+
 
 class HubLoadSignal(ComponentModel):
     """Time-varying hub loads and tail pitch (mean + amplitude sin(omega t + phase)), to drive
@@ -109,6 +138,15 @@ class HubLoadSignal(ComponentModel):
     def _outputs_array(self):
         phase = np.arange(7) * 0.7
         return self.mean + self.amplitude * np.sin(self.omega * self.t + phase)
+
+    def state_declaration(self):
+        return {"t": field()}
+
+    def _state_values(self):
+        return {"t": np.array(self.t)}
+
+    def _restore_state_values(self, values):
+        self.t = float(values["t"])
 
 
 class RotatingLoads(ComponentModel):
@@ -136,6 +174,15 @@ class RotatingLoads(ComponentModel):
         ln = self.load * self.rk[None, :] ** 2 * (1 + 0.3 * np.sin(psi))[:, None]
         return np.concatenate([ln.ravel(), np.mod(psi, 2 * np.pi), self.v])
 
+    def state_declaration(self):
+        return {"t": field()}
+
+    def _state_values(self):
+        return {"t": np.array(self.t)}
+
+    def _restore_state_values(self, values):
+        self.t = float(values["t"])
+
 
 class RingingRotor(LaggedRotor):
     """``LaggedRotor`` plus a lightly damped 0.27/rev oscillation (a lag-mode stand-in) that a
@@ -160,3 +207,13 @@ class RingingRotor(LaggedRotor):
     def _outputs_array(self):
         y = super()._outputs_array()
         return y + np.array([self.ring[0], 0.3 * self.ring[0]])
+
+    def state_declaration(self):
+        return {**super().state_declaration(), "ring": field(2), "c_prev": field(3)}
+
+    def _state_values(self):
+        return {**super()._state_values(), "ring": self.ring, "c_prev": self.c_prev}
+
+    def _restore_state_values(self, values):
+        super()._restore_state_values(values)
+        self.ring, self.c_prev = values["ring"], values["c_prev"]

@@ -7,7 +7,12 @@ A model is a plain Python class, with no FMI import, that exposes:
 - ``variables()``: the ordered list of its FMI-visible variables (``Variable``), each with a
   structured FMI name (``hub.F[1]``, ``Ln[2,7]``), causality, SI unit and description;
 - ``initialize(t0)``, ``set_inputs(u)``, ``step(t, h)``, ``outputs()``;
-- ``get_state()`` / ``set_state(s)``: a deep copy of everything ``step`` changes.
+- ``state_declaration()``: the model's state, declared as a flat mapping name -> ``StateField``
+  (shape and kind: float64, int64, bool arrays, scalars as 0-d arrays, short strings), fixed by the
+  parameters; ``get_state()`` returns copies of those values and ``set_state(s)`` restores them
+  after checking names, shapes and kinds against the declaration (``fmus/common/state_format.py``).
+  The declared entries are everything ``step`` and ``set_inputs`` change that a later step or
+  output reads; what a model rebuilds from them (factorisations, caches) it rebuilds the same way.
 
 Inputs and outputs travel as flat float64 arrays in the order of ``input_names()`` /
 ``output_names()``, so that the orchestrator (in-process) and the FMU slave (through
@@ -19,11 +24,12 @@ The orchestrator's ``InProcess`` and ``FmuComponent`` back ends and the generic 
 from __future__ import annotations
 
 import abc
-import copy
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
+
+from .state_format import StateError, StateField, check_state, copy_values  # noqa: F401 (re-exported)
 
 CAUSALITIES = ("parameter", "input", "output", "local")
 TYPES = ("Real", "Integer", "Boolean", "String")
@@ -132,16 +138,27 @@ class ComponentModel(abc.ABC):
     def outputs(self) -> np.ndarray:
         return np.asarray(self._outputs_array(), dtype=float)
 
-    def get_state(self) -> Any:
-        """Deep copy of everything that ``step`` and ``set_inputs`` change."""
-        return copy.deepcopy({k: v for k, v in self.__dict__.items() if k not in self._static_attributes()})
+    # --- state ----------------------------------------------------------------------------
+    @abc.abstractmethod
+    def state_declaration(self) -> dict[str, StateField]:
+        """Name -> shape and kind of every state entry (fixed by the parameters)."""
 
-    def set_state(self, state: Any) -> None:
-        self.__dict__.update(copy.deepcopy(state))
+    @abc.abstractmethod
+    def _state_values(self) -> dict[str, Any]:
+        """The live state values under the declared names (may be views; ``get_state`` copies)."""
 
-    # Attributes that never change after construction are not copied by get_state.
-    def _static_attributes(self) -> set[str]:
-        return {"_variables"}
+    @abc.abstractmethod
+    def _restore_state_values(self, values: dict[str, Any]) -> None:
+        """Take checked copies of the declared entries into the live instance."""
+
+    def get_state(self) -> dict[str, Any]:
+        """Copies of the declared state: a flat dict of numpy arrays (and short strings)."""
+        return copy_values(self._state_values())
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Restore a ``get_state`` result (of this instance or one built with the same parameters).
+        Raises ``StateError`` (and changes nothing) when names, shapes or kinds do not match."""
+        self._restore_state_values(check_state(state, self.state_declaration(), f"{type(self).__name__} state"))
 
     @abc.abstractmethod
     def _set_inputs_array(self, u: np.ndarray) -> None:

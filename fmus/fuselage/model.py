@@ -45,6 +45,7 @@ import numpy as np
 
 from ..common.atmosphere import isa
 from ..common.component import ComponentModel, ParameterError, StepError, Variable
+from ..common.state_format import StateField, field
 from ..common.config import ConfigError, data_dir
 from ..common.frames import dcm_body_from_quat, dcm_body_from_ned, dcm_shaft_from_body, euler_from_dcm, \
     quat_from_euler
@@ -172,9 +173,25 @@ class FuselageModel(ComponentModel):
         self.density = self.air0.density
 
     # --- metadata -------------------------------------------------------------------------
-    def _static_attributes(self) -> set[str]:
-        return {"_variables", "definition", "body", "c_sb", "c_bs", "params", "velocity0", "omega0", "air0",
-                "definition_name", "mode", "_n_outputs"}
+    # --- state ----------------------------------------------------------------------------
+    def state_declaration(self) -> dict[str, StateField]:
+        """The rigid-body state vector, the tail-rotor inflow state, the held inputs, the time, the
+        start time of the prescribed motion and the air density of the last step."""
+        return {"time": field(), "time0": field(), "state": field(STATE_SIZE), "tail_lambda_i": field(),
+                "density": field(), "hub_force": field(3), "hub_moment": field(3), "tail_theta0": field()}
+
+    def _state_values(self) -> dict[str, np.ndarray]:
+        return {"time": np.array(self.time), "time0": np.array(self.time0), "state": self.state,
+                "tail_lambda_i": np.array(self.lambda_i), "density": np.array(self.density),
+                "hub_force": self.hub_force, "hub_moment": self.hub_moment,
+                "tail_theta0": np.array(self.tail_theta0)}
+
+    def _restore_state_values(self, values: dict[str, np.ndarray]) -> None:
+        self.time, self.time0 = float(values["time"]), float(values["time0"])
+        self.state = values["state"]
+        self.lambda_i, self.density = float(values["tail_lambda_i"]), float(values["density"])
+        self.hub_force, self.hub_moment = values["hub_force"], values["hub_moment"]
+        self.tail_theta0 = float(values["tail_theta0"])
 
     def _build_variables(self) -> list[Variable]:
         v: list[Variable] = [

@@ -43,6 +43,7 @@ import numpy as np
 from ..common.main_rotor import default_station_radii as common_station_radii
 
 from ..common.component import ComponentModel, ParameterError, StepError, Variable, array_variables
+from ..common.state_format import StateField, field
 from .inflow_dynamics import InflowSolver
 from .peters_he import MAX_HARMONIC, PetersHeTheory, state_count
 from .simple_inflow import PittPetersTheory, UniformInflowTheory
@@ -170,8 +171,26 @@ class InflowModel(ComponentModel):
               for i, lab in enumerate(labels)]
         return v
 
-    def _static_attributes(self) -> set[str]:
-        return {"_variables", "_theory", "_solver", "station_r", "_input_names", "_output_names"}
+    # --- state ----------------------------------------------------------------------------
+    def state_declaration(self) -> dict[str, StateField]:
+        """The wake states (cosine and sine), the mean inflow and skew of the last step, the wind
+        azimuth of the wake frame, the held inputs and the time. The solver's forcing cache is keyed
+        by the step and rebuilt identically."""
+        return {"time": field(), "x_c": field(self._solver.n_cos), "x_s": field(self._solver.n_sin),
+                "lambda_mean": field(), "chi": field(), "psi_wind": field(),
+                "loads": field(self.blades, self.stations), "psi": field(self.blades), "hub_v": field(3)}
+
+    def _state_values(self) -> dict[str, np.ndarray]:
+        return {"time": np.array(self.time), "x_c": self._x_c, "x_s": self._x_s,
+                "lambda_mean": np.array(self._lambda_mean), "chi": np.array(self._chi),
+                "psi_wind": np.array(self._psi_wind), "loads": self._loads, "psi": self._psi, "hub_v": self._hub_v}
+
+    def _restore_state_values(self, values: dict[str, np.ndarray]) -> None:
+        self.time = float(values["time"])
+        self._x_c, self._x_s = values["x_c"], values["x_s"]
+        self._lambda_mean, self._chi = float(values["lambda_mean"]), float(values["chi"])
+        self._psi_wind = float(values["psi_wind"])
+        self._loads, self._psi, self._hub_v = values["loads"], values["psi"], values["hub_v"]
 
     # The base class rebuilds these lists on every call; the step loop asks for them each step.
     def input_names(self) -> list[str]:

@@ -183,3 +183,53 @@ class BladeIntegrator:
         self._factor_h = (h, inv_t)
         self.tangent_refreshes += 1
         return inv_t
+
+    # --- state copies (the rotor's declared state, fmus/common/state_format.py) -------------------
+    # The basis (q_steady, phi, reduced matrices) is fixed at construction; what a step changes is the
+    # iteration matrix inverse (shared, or per blade after a tangent refresh, with its step h) and the
+    # counters. The per-blade slot holds the shared inverse in blade 0 when there is no refresh.
+    FACTOR_NONE, FACTOR_SHARED, FACTOR_PER_BLADE = 0, 1, 2
+
+    @staticmethod
+    def basis_size(basis: str, n_dof: int, n_modes: int, n_axial: int) -> int:
+        """Number of generalised coordinates of a basis (as the constructor builds it)."""
+        return {"physical": n_dof, "modal": n_modes + n_axial, "rigid": 0}[basis]
+
+    @staticmethod
+    def state_fields(n_blades: int, n: int) -> dict[str, tuple[tuple[int, ...], str]]:
+        """Name -> (shape, kind) of ``get_state``."""
+        return {"factor_h": ((), "float64"), "factor_kind": ((), "int64"),
+                "factor_inverse_t": ((n_blades, n, n), "float64"),
+                "tangent_refreshes": ((), "int64"), "loose_steps": ((), "int64")}
+
+    def get_state(self, n_blades: int) -> dict[str, np.ndarray]:
+        stack = np.zeros((n_blades, self.n, self.n))
+        if self._factor_h is None:
+            h, kind = np.nan, self.FACTOR_NONE
+        else:
+            h, inverse = self._factor_h
+            kind = self.FACTOR_SHARED if inverse.ndim == 2 else self.FACTOR_PER_BLADE
+            if kind == self.FACTOR_SHARED:
+                stack[0] = inverse
+            else:
+                stack[...] = inverse
+        return {"factor_h": np.array(float(h)), "factor_kind": np.array(kind, dtype=np.int64),
+                "factor_inverse_t": stack, "tangent_refreshes": np.array(self.tangent_refreshes, dtype=np.int64),
+                "loose_steps": np.array(self.loose_steps, dtype=np.int64)}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        kind = int(state["factor_kind"])
+        stack = np.asarray(state["factor_inverse_t"], dtype=float)
+        if kind not in (self.FACTOR_NONE, self.FACTOR_SHARED, self.FACTOR_PER_BLADE) or stack.shape[1:] != (self.n, self.n):
+            raise ValueError(f"BladeIntegrator.set_state: factor kind {kind} (0, 1 or 2) with inverse of shape "
+                             f"{stack.shape} (expected (B, {self.n}, {self.n}))")
+        if kind == self.FACTOR_NONE:
+            self._factor_h = None
+        else:
+            # the same memory layout as _inverse/_refresh build (the transpose of a C-ordered inverse), so
+            # that the products of a restored run take the same BLAS path and round the same way
+            inverse = stack[0] if kind == self.FACTOR_SHARED else stack
+            self._factor_h = (float(state["factor_h"]),
+                              np.swapaxes(np.ascontiguousarray(np.swapaxes(inverse, -1, -2)), -1, -2))
+        self.tangent_refreshes = int(state["tangent_refreshes"])
+        self.loose_steps = int(state["loose_steps"])

@@ -684,3 +684,17 @@ class LeishmanBeddoes:
         self._coeffs = LBCoefficients(*[c[i].copy() for i in range(5)])
         self._diag = {k: np.array(v) for k, v in state["diagnostics"].items()}
         self._initialised = True
+
+    # ------------------------------------------------------------------ state declaration
+    _PREV_KEYS = ("alpha", "q", "mach", "speed", "lag_in", "f_prime", "f_qs", "alpha_f", "c_v")
+    _DIAGNOSTIC_KEYS = ("alpha_e", "cn_c", "cn_i", "cn_prime", "f_bl", "f_prime", "cn_vortex", "tau_v", "vortex_on")
+
+    def state_fields(self) -> dict[str, tuple[tuple[int, ...], str]]:
+        """Name -> (shape, kind) of what ``get_state`` returns, known before ``initialize`` (a model that
+        declares its state needs it for a fresh instance); the nested diagnostics as ``diagnostics.<key>``."""
+        s = self.shape
+        out = {"x": ((N_STATES,) + s, "float64"), "tau_v": (s, "float64"), "vortex_on": (s, "bool")}
+        out.update({f"prev_{k}": (s, "float64") for k in self._PREV_KEYS})
+        out["coefficients"] = ((5,) + s, "float64")
+        out.update({f"diagnostics.{k}": (s, "bool" if k == "vortex_on" else "float64") for k in self._DIAGNOSTIC_KEYS})
+        return out

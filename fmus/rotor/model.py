@@ -34,13 +34,15 @@ from typing import Any
 
 import numpy as np
 
-from ..common.component import ComponentModel, InputError, ParameterError, StepError, Variable, array_variables
+from ..common.component import ComponentModel, InputError, ParameterError, StateError, StepError, Variable, \
+    array_variables
 from ..common.config import ConfigError, data_dir
+from ..common.state_format import StateField, field
 from ..common.main_rotor import default_station_radii, load_main_rotor
 from .airfoil_tables import load_airfoil_table
 from .blade import ElasticBlade, SectionAirloads
 from .blade_definition import load_blade_definition
-from .blade_dynamics import BASES, BladeIntegrator
+from .blade_dynamics import BASES, BladeIntegrator, BladeState
 from .inertial_loads import HubKinematics
 from .lb_parameters import load_parameters
 from .leishman_beddoes import LBAirfoil, LeishmanBeddoes
@@ -176,8 +178,10 @@ class RotorModel(ComponentModel):
         self.lambda_i = np.zeros((self.n_blades, self.n_stations))
         self._integrator = None
         self._started = False
+        self._start_collective = 0.0      # theta0 the blade basis is (or will be) built at, see state_declaration
         self.time = 0.0
         self._y = np.zeros(len(self.output_names()))
+        self._state_fields = self._build_state_declaration()
 
     # ------------------------------------------------------------------------------------------
     def _setup_aerodynamics(self, airfoil_stations: Path) -> None:
@@ -242,8 +246,95 @@ class RotorModel(ComponentModel):
               Variable("power", "output", "W", "aerodynamic power Q Omega")]
         return v
 
-    def _static_attributes(self) -> set[str]:
-        return {"_variables", "blade", "main_rotor"}
+    # --- state ----------------------------------------------------------------------------
+    def _build_state_declaration(self) -> dict[str, StateField]:
+        B, K = self.n_blades, self.n_stations
+        n_axial = int(np.count_nonzero(self.blade.block_of_dofs() == 0))
+        n = BladeIntegrator.basis_size(self.blade_basis, self.blade.n_dof, self.n_modes, n_axial)
+        out = {"time": field(), "started": field(kind="bool"), "start_collective": field(),
+               "theta": field(3), "hub_inputs": field(5, 3), "lambda_i": field(B, K),
+               "outputs": field(len(self.output_names())),
+               "airloads.force": field(B, K, 3), "airloads.moment": field(B, K, 3),
+               "blade.x": field(B, n), "blade.v": field(B, n), "blade.a": field(B, n)}
+        out.update({f"integrator.{k}": StateField(shape, kind)
+                    for k, (shape, kind) in BladeIntegrator.state_fields(B, n).items()})
+        if self.aerodynamics == "unsteady":
+            out.update({f"lb.{k}": StateField(shape, kind) for k, (shape, kind) in self.lb.state_fields().items()})
+        return out
+
+    def state_declaration(self) -> dict[str, StateField]:
+        """What a step changes and a later step or output reads: the time and start flag; the held
+        inputs; the outputs of the last step; the blade coordinates, velocities and accelerations in the
+        basis; the integrator's iteration matrix inverse (shared, or per blade after a tangent refresh)
+        and counters; the airloads of the last sub-step (they drive the next one: the staggered scheme);
+        the Leishman-Beddoes states (unsteady aerodynamics). The blade basis (steady deflection, modes,
+        reduced matrices) is not stored: it is a function of the parameters and the collective at the
+        start, ``start_collective``, and a fresh instance rebuilds it with the code that built it
+        (``_start``). The section kinematics and flow of the last step are recomputed by every step
+        before the outputs use them. Before the first step the blade, integrator and L-B entries are
+        zeros (unused)."""
+        return dict(self._state_fields)
+
+    def _state_values(self) -> dict[str, np.ndarray]:
+        out = {"time": np.array(self.time), "started": np.array(self._started),
+               "start_collective": np.array(self._start_collective), "theta": self.theta,
+               "hub_inputs": self.hub_inputs, "lambda_i": self.lambda_i, "outputs": self._y}
+        if not self._started:
+            out.update({k: np.zeros(f.shape, dtype=bool if f.kind == "bool" else f.kind)
+                        for k, f in self._state_fields.items() if k not in out})
+            return out
+        s = self.blade_state
+        out.update({"airloads.force": self._airloads.force, "airloads.moment": self._airloads.moment,
+                    "blade.x": s.x, "blade.v": s.v, "blade.a": s.a})
+        out.update({f"integrator.{k}": v for k, v in self._integrator.get_state(self.n_blades).items()})
+        if self.aerodynamics == "unsteady":
+            lb = self.lb.get_state()
+            diagnostics = lb.pop("diagnostics")
+            out.update({f"lb.{k}": v for k, v in lb.items()})
+            out.update({f"lb.diagnostics.{k}": v for k, v in diagnostics.items()})
+        return out
+
+    def _restore_state_values(self, values: dict[str, np.ndarray]) -> None:
+        start_collective = float(values["start_collective"])
+        if not abs(start_collective) <= 1.0:
+            raise StateError(f"RotorModel state entry 'start_collective' = {start_collective!r} rad: must be "
+                             "within +-1 rad (like the collective input)")
+        started = bool(values["started"])
+        rebuild = started and not (self._started and self._integrator is not None
+                                   and start_collective == self._start_collective)
+        backup = self.get_state() if rebuild else None
+        try:
+            if rebuild:
+                # the basis of the saved run: built by _start at its start collective, as it was
+                theta = values["theta"].copy()
+                theta[0] = start_collective
+                self.theta, self.hub_inputs, self.lambda_i = theta, values["hub_inputs"], values["lambda_i"]
+                self.time = float(values["time"])
+                self._start()
+            self._apply_state_values(values, started, start_collective)
+        except Exception:
+            if backup is not None:
+                self._restore_state_values(backup)
+            raise
+
+    def _apply_state_values(self, values: dict[str, np.ndarray], started: bool, start_collective: float) -> None:
+        self.time = float(values["time"])
+        self.theta, self.hub_inputs, self.lambda_i = values["theta"], values["hub_inputs"], values["lambda_i"]
+        self._y = values["outputs"]
+        self._start_collective = start_collective
+        self._started = started
+        if not started:
+            self._integrator = None
+            return
+        self._integrator.set_state({k[len("integrator."):]: v for k, v in values.items() if k.startswith("integrator.")})
+        self.blade_state = BladeState(values["blade.x"], values["blade.v"], values["blade.a"])
+        self._airloads = SectionAirloads(self.station_r, values["airloads.force"], values["airloads.moment"],
+                                         "deformed", self.width)
+        if self.aerodynamics == "unsteady":
+            lb = {k[3:]: v for k, v in values.items() if k.startswith("lb.") and not k.startswith("lb.diagnostics.")}
+            lb["diagnostics"] = {k[len("lb.diagnostics."):]: v for k, v in values.items()
+                                 if k.startswith("lb.diagnostics.")}
+            self.lb.set_state(lb)
 
     @property
     def loose_newton_steps(self) -> int:
@@ -259,6 +350,8 @@ class RotorModel(ComponentModel):
         self.lambda_i = u[18:].reshape(self.n_blades, self.n_stations).copy()
         if np.max(np.abs(self.theta)) > 1.0:
             raise InputError(f"inputs theta0, theta1c, theta1s = {self.theta.tolist()} rad: each must be within +-1 rad")
+        if not self._started:
+            self._start_collective = float(self.theta[0])   # _start builds the blade basis at this collective
 
     def _azimuth(self, t: float) -> np.ndarray:
         return self.initial_azimuth + self.rotor_speed * t + 2.0 * np.pi * np.arange(self.n_blades) / self.n_blades
@@ -380,6 +473,7 @@ class RotorModel(ComponentModel):
     def initialize(self, t0: float = 0.0) -> None:
         self.time = float(t0)
         self._started = False
+        self._start_collective = float(self.theta[0])
 
     def step(self, t: float, h: float) -> None:
         if not h > 0:
