@@ -13,8 +13,17 @@ is here, once:
   message, and turned into a non-fatal status (pythonfmu maps a ``False`` return of ``do_step``
   to fmi2Discard; an escaped exception would be fmi2Fatal, after which hosts tend to crash);
   NaN or infinite inputs are refused the same way;
-- FMU state get/set uses the model's deep-copy state (pickled for serialisation), so rollback
-  and trim warm starts work through ``fmi2GetFMUstate``/``fmi2SetFMUstate``.
+- FMU state: ``fmi2GetFMUstate`` takes the model's declared state (``get_state``, plain arrays)
+  with the slave's own values; ``fmi2SerializeFMUstate`` writes it in the format of
+  ``fmus/common/state_format.py`` (header with magic, version, this FMU's GUID and model identifier,
+  the structural sizes, length and SHA-256, then the arrays), never pickle. A restore is checked
+  before anything changes: format, checksum, GUID, model identifier, sizes, the parameters the state
+  was saved with, and every entry against the model's declaration. A refused state is reported
+  through the FMI logger at error status and the instance keeps its state and stays usable.
+  pythonfmu 0.7's wrapper turns any Python exception in the state calls into fmi2Fatal and drops
+  the instance, and it reads no status from them, so these methods never raise: a bad blob
+  deserialises to a ``RefusedFmuState`` that carries the reason, and ``fmi2SetFMUstate`` with it
+  logs the refusal.
 
 Structural sizes (number of blades, stations) are fixed at build time: the build writes a
 subclass with ``structural_sizes = {...}``.
@@ -22,7 +31,6 @@ subclass with ``structural_sizes = {...}``.
 from __future__ import annotations
 
 import ctypes
-import pickle
 import re
 import sys
 import traceback
@@ -34,6 +42,8 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Integer, Real, String
 
 from .config import use_fmu_resources
+from .state_format import MAX_TEXT_BYTES, StateError, StateField, StateFormatError, check_state, decode_state, \
+    encode_state, field
 
 _ARRAY_NAME = re.compile(r"^(?P<base>[A-Za-z_][\w.]*)\[(?P<index>[\d,]+)\]$")
 
@@ -43,6 +53,55 @@ def _parameter_key(name: str) -> tuple[str, tuple[int, ...] | None]:
     if m:
         return m.group("base"), tuple(int(i) - 1 for i in m.group("index").split(","))
     return name, None
+
+
+class FmuState:
+    """What ``fmi2GetFMUstate`` hands the host, and what a valid serialised state reads back as:
+    the origin (GUID, model identifier, structural sizes) and the flat entries (``model.<name>``
+    from the model's declared state, ``slave.<name>`` for the slave's variable values)."""
+
+    __slots__ = ("guid", "model_identifier", "sizes", "entries", "_blob")
+
+    def __init__(self, guid: str, model_identifier: str, sizes: dict[str, int], entries: dict[str, Any]):
+        self.guid, self.model_identifier, self.sizes, self.entries = guid, model_identifier, dict(sizes), entries
+        self._blob: bytes | None = None
+
+    def to_bytes(self) -> bytes:
+        # pythonfmu asks for the bytes twice (size, then content): encode once
+        if self._blob is None:
+            self._blob = encode_state(self.guid, self.model_identifier, self.sizes, self.entries)
+        return self._blob
+
+
+class RefusedFmuState:
+    """A serialised state that could not be read; setting it logs ``reason`` and changes nothing."""
+
+    __slots__ = ("reason",)
+
+    def __init__(self, reason: str):
+        self.reason = reason
+
+
+def fmu_identity(resources: str | None) -> tuple[str, str]:
+    """(GUID, model identifier) from this extraction's ``modelDescription.xml`` (next to ``resources``,
+    the FMU's own file); ("", "") when the slave runs outside an FMU."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    if not resources:
+        return "", ""
+    path = Path(resources).parent / "modelDescription.xml"
+    guid = identifier = ""
+    try:
+        for _, element in ET.iterparse(path, events=("start",)):
+            if element.tag == "fmiModelDescription":
+                guid = element.get("guid", "")
+            elif element.tag == "CoSimulation":
+                identifier = element.get("modelIdentifier", "")
+                break
+    except (OSError, ET.ParseError):
+        pass
+    return guid, identifier
 
 
 class ModelSlave(Fmi2Slave):
@@ -102,6 +161,8 @@ class ModelSlave(Fmi2Slave):
         self._real_spec = real
         self._other_spec = other
         self._time = 0.0
+        self._initialized = False
+        self._identity: tuple[str, str] | None = None
 
     # --- metadata helpers --------------------------------------------------------------------
     @staticmethod
@@ -150,6 +211,7 @@ class ModelSlave(Fmi2Slave):
             self.model.initialize(self._time)
             self._values[self._output_vr] = self.model.outputs()
             self._failure = None
+            self._initialized = True
         except Exception as exc:  # the host gets a status, never a crash
             self._fail("exit_initialization_mode", exc)
             return False
@@ -203,20 +265,109 @@ class ModelSlave(Fmi2Slave):
             self._other_values[vr] = str(x)
 
     # --- state -------------------------------------------------------------------------------
+    def _fmu_identity(self) -> tuple[str, str]:
+        if self._identity is None:
+            guid, identifier = fmu_identity(self._resources)
+            self._identity = (guid, identifier or self.model_name)
+        return self._identity
+
+    def _slave_declaration(self) -> dict[str, StateField]:
+        out = {"slave.real": field(len(self._values)), "slave.time": field(),
+               "slave.initialized": field(kind="bool"), "slave.failure": field(kind="str")}
+        for vr in self._other_values:
+            v = self.vars[vr]
+            out[f"slave.other.{v.name}"] = field(kind="int64" if isinstance(v, Integer) else "str")
+        return out
+
     def _get_fmu_state(self):
-        return {"model": self.model.get_state(), "values": self._values.copy(),
-                "other": dict(self._other_values), "failure": self._failure}
+        try:
+            entries = {f"model.{k}": v for k, v in self.model.get_state().items()}
+            entries["slave.real"] = self._values.copy()
+            entries["slave.time"] = np.array(float(self._time))
+            entries["slave.initialized"] = np.array(self._initialized)
+            failure = self._failure or ""
+            entries["slave.failure"] = failure.encode("utf-8")[:MAX_TEXT_BYTES].decode("utf-8", "ignore")
+            for vr, value in self._other_values.items():
+                v = self.vars[vr]
+                entries[f"slave.other.{v.name}"] = np.array(int(value), dtype=np.int64) if isinstance(v, Integer) \
+                    else str(value)
+            guid, identifier = self._fmu_identity()
+            return FmuState(guid, identifier, dict(self.structural_sizes), entries)
+        except Exception as exc:     # never raise into the wrapper (fmi2Fatal); setting it reports why
+            self.log(f"getFMUstate failed: {type(exc).__name__}: {exc}", Fmi2Status.error)
+            return RefusedFmuState(f"the state could not be taken ({type(exc).__name__}: {exc})")
 
     def _set_fmu_state(self, state):
-        self.model.set_state(state["model"])
-        self._values[:] = state["values"]
-        self._other_values.update(state["other"])
-        self._failure = state["failure"]
+        try:
+            self._restore_fmu_state(state)
+        except Exception as exc:     # never raise into the wrapper: log, keep the state, stay usable
+            self.log(f"setFMUstate refused: {exc}. Nothing was restored; the instance keeps its state "
+                     f"(t = {getattr(self.model, 'time', self._time)!r} s) and stays usable.", Fmi2Status.error)
+
+    def _restore_fmu_state(self, state) -> None:
+        """Check everything, then restore; raises StateError (with the reason) before any change."""
+        if isinstance(state, RefusedFmuState):
+            raise StateError(state.reason)
+        if not isinstance(state, FmuState):
+            raise StateError(f"not a state of this FMU (a {type(state).__name__})")
+        guid, identifier = self._fmu_identity()
+        if state.guid != guid or state.model_identifier != identifier:
+            raise StateError(f"the state was saved by another FMU (GUID {state.guid!r}, model "
+                             f"{state.model_identifier!r}); this is GUID {guid!r}, model {identifier!r}")
+        if state.sizes != dict(self.structural_sizes):
+            raise StateError(f"the state has the structural sizes {state.sizes}; this FMU was built with "
+                             f"{dict(self.structural_sizes)}")
+        if not self._initialized:
+            raise StateError("this instance is not initialised: restore a state after exitInitializationMode "
+                             "with the parameters the state was saved with")
+        slave = {k: v for k, v in state.entries.items() if k.startswith("slave.")}
+        model = {k[len("model."):]: v for k, v in state.entries.items() if k.startswith("model.")}
+        other = [k for k in state.entries if not k.startswith(("slave.", "model."))]
+        if other:
+            raise StateError(f"the state has entries {other[:5]} that are neither model nor slave entries")
+        slave = check_state(slave, self._slave_declaration(), "FMU state")
+        saved = slave["slave.real"]
+        for i in self._parameter_vr:
+            if saved[i] != self._values[i]:
+                raise StateError(f"the state was saved with parameter {self._real_spec[i].name} = {saved[i]!r}; "
+                                 f"this instance has {self._values[i]!r}: restore into an instance with the same "
+                                 "parameters")
+        for vr, value in self._other_values.items():
+            v = self.vars[vr]
+            key = f"slave.other.{v.name}"
+            mine = int(value) if isinstance(v, Integer) else str(value)
+            theirs = int(slave[key]) if isinstance(v, Integer) else slave[key]
+            if v.causality == Fmi2Causality.parameter and theirs != mine:
+                raise StateError(f"the state was saved with parameter {v.name} = {theirs!r}; this instance has "
+                                 f"{mine!r}: restore into an instance with the same parameters")
+        self.model.set_state(model)          # checks the entries against the model's declaration first
+        self._values[:] = saved
+        for vr in self._other_values:
+            v = self.vars[vr]
+            value = slave[f"slave.other.{v.name}"]
+            self._other_values[vr] = int(value) if isinstance(v, Integer) else value
+        self._time = float(slave["slave.time"])
+        self._failure = slave["slave.failure"] or None
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
-        return pickle.dumps(state)
+        # called on the class by pythonfmu: no logger here. A refused state has no bytes; reading
+        # empty bytes back is refused with a message.
+        if not isinstance(state, FmuState):
+            return b""
+        try:
+            return state.to_bytes()
+        except Exception:
+            return b""
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes):
-        return pickle.loads(state)
+        # called on the class by pythonfmu; must not raise (fmi2Fatal). The instance's
+        # _set_fmu_state checks the origin against itself and logs a refusal.
+        try:
+            decoded = decode_state(state)
+        except StateFormatError as exc:
+            return RefusedFmuState(f"the serialised state is refused: {exc}")
+        except Exception as exc:
+            return RefusedFmuState(f"the serialised state is unreadable: {type(exc).__name__}: {exc}")
+        return FmuState(decoded.guid, decoded.model_identifier, decoded.sizes, decoded.arrays)
