@@ -329,8 +329,8 @@ class ModelSlave(Fmi2Slave):
         saved = slave["slave.real"]
         for i in self._parameter_vr:
             if saved[i] != self._values[i]:
-                raise StateError(f"the state was saved with parameter {self._real_spec[i].name} = {saved[i]!r}; "
-                                 f"this instance has {self._values[i]!r}: restore into an instance with the same "
+                raise StateError(f"the state was saved with parameter {self._real_spec[i].name} = {float(saved[i])!r}; "
+                                 f"this instance has {float(self._values[i])!r}: restore into an instance with the same "
                                  "parameters")
         for vr, value in self._other_values.items():
             v = self.vars[vr]
