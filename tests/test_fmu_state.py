@@ -184,6 +184,8 @@ def test_bad_blobs_are_refused_and_the_instance_keeps_working(toy, host):
     assert d.guid == read_model_description(str(toy["a"])).guid          # the FMU's own GUID
     relabelled = encode_state("not-" + d.guid, d.model_identifier, d.sizes, d.arrays)
     resized = encode_state(d.guid, d.model_identifier, {"size": 3}, d.arrays)
+    reshaped = encode_state(d.guid, d.model_identifier, d.sizes, {**d.arrays, "model.x": np.zeros(5)})
+    smuggled = encode_state(d.guid, d.model_identifier, d.sizes, {**d.arrays, "model.__class__": "os.system"})
     cases = {
         "truncated": (good[: len(good) // 2], "length mismatch"),
         "corrupted": (bytes(corrupted), "checksum mismatch"),
@@ -191,6 +193,8 @@ def test_bad_blobs_are_refused_and_the_instance_keeps_working(toy, host):
         "a relabelled GUID": (relabelled, "saved by another FMU"),
         "another size": (host(toy["size3"], "c", {"x0": 0.5}).serialized(), "saved by another FMU"),
         "a relabelled size": (resized, r"structural sizes \{'size': 3\}"),
+        "a valid blob with a wrong shape": (reshaped, r"'x': shape \(5,\), but this instance declares"),
+        "a valid blob with an undeclared entry": (smuggled, r"not declared by this instance \['__class__'\]"),
         "other parameters": (host(toy["a"], "p", {"x0": 0.75}).serialized(), "saved with parameter x0 = 0.75"),
         "pythonfmu's JSON state": (json.dumps({"x0": 0.5, "u[1]": 0.0, "u[2]": 0.0, "x[1]": 0.5, "x[2]": 0.5}).encode(),
                                    "no helicosim header"),

@@ -150,6 +150,8 @@ def test_a_state_that_does_not_fit_is_refused_and_changes_nothing():
     bad = dict(before, start_collective=np.array(3.0))
     with pytest.raises(StateError, match="start_collective"):
         RotorModel(**ROTOR, blade_basis="physical").set_state(bad)
+    with pytest.raises(StateError, match="factor_kind"):
+        physical.set_state(dict(before, **{"integrator.factor_kind": np.array(5, dtype=np.int64)}))
     after = physical.get_state()
     assert all(np.array_equal(before[k], after[k]) for k in before)
     with pytest.raises(StateError, match="float32"):

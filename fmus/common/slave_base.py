@@ -340,7 +340,12 @@ class ModelSlave(Fmi2Slave):
             if v.causality == Fmi2Causality.parameter and theirs != mine:
                 raise StateError(f"the state was saved with parameter {v.name} = {theirs!r}; this instance has "
                                  f"{mine!r}: restore into an instance with the same parameters")
-        self.model.set_state(model)          # checks the entries against the model's declaration first
+        backup = self.model.get_state()
+        try:
+            self.model.set_state(model)      # checks the entries against the model's declaration first
+        except Exception:
+            self.model.set_state(backup)     # nothing is restored half
+            raise
         self._values[:] = saved
         for vr in self._other_values:
             v = self.vars[vr]

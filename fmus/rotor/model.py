@@ -299,6 +299,10 @@ class RotorModel(ComponentModel):
         if not abs(start_collective) <= 1.0:
             raise StateError(f"RotorModel state entry 'start_collective' = {start_collective!r} rad: must be "
                              "within +-1 rad (like the collective input)")
+        kind = int(values["integrator.factor_kind"])
+        if kind not in (BladeIntegrator.FACTOR_NONE, BladeIntegrator.FACTOR_SHARED, BladeIntegrator.FACTOR_PER_BLADE):
+            raise StateError(f"RotorModel state entry 'integrator.factor_kind' = {kind}: must be 0 (none), 1 (shared) "
+                             "or 2 (per blade)")
         started = bool(values["started"])
         rebuild = started and not (self._started and self._integrator is not None
                                    and start_collective == self._start_collective)
