@@ -159,3 +159,37 @@ def test_bad_flight_conditions_are_refused_before_running(tmp_path, capsys, fuse
     err = capsys.readouterr().err
     assert code == 1 and re.search(message, err), err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
+    """The serialised state of a prescribed fuselage FMU loads into a free instance of the same FMU
+    (the trim's release): the free airframe's first outputs equal the prescribed ones."""
+    from orchestrator.master import ensure_fmu
+    from orchestrator.components import FmuComponent
+
+    path = ensure_fmu("fuselage", tmp_path, {})
+    common = dict(airspeed=60.0, altitude=500.0)
+    prescribed = FmuComponent("fus", path, dict(common, mode="prescribed"))
+    free = FmuComponent("fus", path, dict(common, mode="free", pitch=-0.05, roll=0.02))
+    try:
+        u = prescribed.input_starts.copy()
+        u[:7] = [1000.0, -500.0, -7.0e4, 2000.0, -3000.0, 1.5e4, 0.14]
+        u[7:9] = [-0.05, 0.02]
+        h = 0.002
+        for k in range(5):
+            prescribed.set_inputs(u)
+            prescribed.step(k * h, h)
+        before = prescribed.outputs()
+        free.import_state(prescribed.export_state())
+        after = free.outputs()
+        names = free.output_names
+        i = names.index("residual.F[1]")
+        np.testing.assert_allclose(after[i:i + 6], before[i:i + 6], rtol=1e-12, atol=1e-9)
+        j = names.index("theta")
+        assert after[j] == pytest.approx(-0.05, abs=1e-12) and after[names.index("phi")] == pytest.approx(0.02, abs=1e-12)
+        free.set_inputs(u)
+        free.step(5 * h, h)                 # and it flies: the unbalanced loads accelerate it
+        assert not np.allclose(free.outputs()[names.index("w")], before[names.index("w")])
+    finally:
+        prescribed.terminate()
+        free.terminate()

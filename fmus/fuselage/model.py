@@ -45,6 +45,7 @@ import numpy as np
 
 from ..common.atmosphere import isa
 from ..common.component import ComponentModel, InputError, ParameterError, StepError, Variable
+from ..common.state_format import StateField, field
 from ..common.config import ConfigError, data_dir
 from ..common.frames import dcm_body_from_quat, dcm_body_from_ned, dcm_shaft_from_body, euler_from_dcm, \
     quat_from_euler
@@ -105,6 +106,9 @@ def steady_body_velocity(airspeed: float, flight_path_angle: float, sideslip: fl
 
 class FuselageModel(ComponentModel):
     """UH-60A-type airframe (see the module docstring)."""
+
+    # a trimmed prescribed state hands over to a free instance started at the trimmed attitude
+    state_transfer_parameters = frozenset({"mode", "pitch", "roll"})
 
     def __init__(self, *, definition: str = DEFAULT_DEFINITION, mode: str = "free",
                  airspeed: float = 0.0, flight_path_angle: float = 0.0, sideslip: float = 0.0,
@@ -195,10 +199,6 @@ class FuselageModel(ComponentModel):
         self.density = self.air0.density
 
     # --- metadata -------------------------------------------------------------------------
-    def _static_attributes(self) -> set[str]:
-        return {"_variables", "definition", "body", "c_sb", "c_bs", "params", "air0",
-                "definition_name", "mode", "_n_outputs", "stabilator_schedule", "gross_mass", "gross_cg"}
-
     def _set_attitude(self, pitch: float, roll: float) -> None:
         """The held attitude of the steady flight condition: body velocity and rates follow
         (ValueError when no angle of attack gives the flight-path angle at this attitude)."""
@@ -207,6 +207,35 @@ class FuselageModel(ComponentModel):
         self.attitude = np.array([pitch, roll], dtype=float)
         c_bn0 = dcm_body_from_ned(roll, pitch, p["heading"])
         self.omega0 = p["turn_rate"] * c_bn0[:, 2]
+
+    # --- state ----------------------------------------------------------------------------
+    def state_declaration(self) -> dict[str, StateField]:
+        """The rigid-body state vector, the tail-rotor inflow state, the held inputs (hub loads,
+        tail collective, attitude of the prescribed motion, main-rotor wake and collective), the
+        time, the start time of the prescribed motion and the air density of the last step."""
+        return {"time": field(), "time0": field(), "state": field(STATE_SIZE), "tail_lambda_i": field(),
+                "density": field(), "hub_force": field(3), "hub_moment": field(3), "tail_theta0": field(),
+                "attitude": field(2), "main_rotor": field(3)}
+
+    def _state_values(self) -> dict[str, np.ndarray]:
+        return {"time": np.array(self.time), "time0": np.array(self.time0), "state": self.state,
+                "tail_lambda_i": np.array(self.lambda_i), "density": np.array(self.density),
+                "hub_force": self.hub_force, "hub_moment": self.hub_moment,
+                "tail_theta0": np.array(self.tail_theta0), "attitude": self.attitude,
+                "main_rotor": np.array([self.rotor_v0, self.rotor_beta1c, self.rotor_theta0])}
+
+    def _restore_state_values(self, values: dict[str, np.ndarray]) -> None:
+        self.time, self.time0 = float(values["time"]), float(values["time0"])
+        self.state = values["state"]
+        self.lambda_i, self.density = float(values["tail_lambda_i"]), float(values["density"])
+        self.hub_force, self.hub_moment = values["hub_force"], values["hub_moment"]
+        self.tail_theta0 = float(values["tail_theta0"])
+        self.rotor_v0, self.rotor_beta1c, self.rotor_theta0 = (float(v) for v in values["main_rotor"])
+        pitch, roll = (float(v) for v in values["attitude"])
+        if self.mode == "prescribed":
+            self._set_attitude(pitch, roll)       # the held motion follows the attitude
+        else:
+            self.attitude = np.array([pitch, roll])
 
     def _build_variables(self) -> list[Variable]:
         v: list[Variable] = [
