@@ -19,6 +19,7 @@ import numpy as np
 from fmus.common.config import data_dir
 
 from .aircraft_trim import AircraftTrimResult
+from .airload_features import advancing_side_negative_lift, moment_stall_cycles
 
 DEG = 180.0 / math.pi
 TABLE2_KEYS = (("theta0", "collective_theta0"), ("theta1c", "lateral_cyclic_theta1c"),
@@ -81,6 +82,10 @@ def summary(result: AircraftTrimResult, system: str, names: dict[str, str]) -> d
                      "M2Cc": rows[order, col[f"{rotor}.M2Cc"]].tolist()},
         "stages": result.stages,
     }
+    air = doc["airloads"]
+    doc["airload_features"] = {
+        "advancing_side_negative_lift": advancing_side_negative_lift(air["psi_deg"], air["M2Cn"]),
+        "retreating_side_moment_stall": moment_stall_cycles(air["psi_deg"], air["M2Cm"], air["M2Cn"])}
     return doc
 
 
@@ -132,6 +137,18 @@ def markdown(doc: dict[str, Any], rows: list[dict[str, Any]] | None, counter: st
               f"{rotor['flapping_deg']['beta0']:.2f}, beta1c {rotor['flapping_deg']['beta1c']:.2f}, beta1s "
               f"{rotor['flapping_deg']['beta1s']:.2f} deg; swashplate cyclic theta1c "
               f"{doc['swashplate_deg']['theta1c']:.2f}, theta1s {doc['swashplate_deg']['theta1s']:.2f} deg.", ""]
+    neg = doc["airload_features"]["advancing_side_negative_lift"]
+    stall = doc["airload_features"]["retreating_side_moment_stall"]
+    lines += ["## Airloads at r/R = 0.865", "",
+              f"- Minimum M^2 c_n {neg['min_M2Cn']:.4f} at psi = {neg['psi_of_min_deg']:.0f} deg "
+              f"({'negative' if neg['negative'] else 'positive'}, "
+              f"{'on' if neg['on_advancing_side'] else 'not on'} the advancing side 60-150 deg; the C8534 flight-test "
+              "signature is negative lift there).",
+              f"- Moment stalls on the retreating side (M^2 c_m drops of at least {stall['prominence_threshold']:.4f}): "
+              + (", ".join(f"psi = {e['psi_deg']:.0f} deg (drop {e['drop_M2Cm']:.4f}, lift peak at "
+                           f"{e['lift_peak_psi_deg']:.0f} deg{'' if e['lift_falls_after_peak'] else ', no lift overshoot'})"
+                           for e in stall["events"]) or "none")
+              + (" (two dynamic-stall cycles, as C9017's flight test shows)" if stall["two_cycles"] else ""), ""]
     if plot:
         lines += [f"![airloads and Table 2]({Path(plot).name})", ""]
     return "\n".join(lines)
