@@ -12,7 +12,10 @@ For component ``name`` (``fuselage``, ``rotor``, ``inflow``) the build
 4. post-processes ``modelDescription.xml``: SI ``unit`` attributes and ``UnitDefinitions``
    (pythonfmu writes none) and ``ModelStructure/InitialUnknowns`` (without it ``fmpy validate``
    fails);
-5. writes the FMU atomically (temporary file, then rename): a failed build leaves no FMU.
+5. replaces the linux64 binary by the shim of ``orchestrator/shim`` (compiled with the system C
+   compiler; pythonfmu's binary moves next to it), so that the FMU loads in hosts that are not
+   Python processes; without a compiler it keeps pythonfmu's binary and warns what hosts then need;
+6. writes the FMU atomically (temporary file, then rename): a failed build leaves no FMU.
 """
 from __future__ import annotations
 
@@ -22,11 +25,16 @@ import re
 import shutil
 import sys
 import tempfile
+import warnings
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
 COMPONENTS = ("fuselage", "rotor", "inflow")
+# What the FMUs' Python must have: the oldest version (fmus/common/config.py reads TOML with the
+# standard library's tomllib, new in 3.11) and the modules beyond the standard library.
+PYTHON_MIN = "3.11"
+PYTHON_REQUIRES = ("numpy", "scipy")
 SOURCE_ROOT = Path(__file__).resolve().parent.parent / "fmus"
 
 # SI base-unit exponents of the named units; compound units are parsed ("N.m/rad", "kg.m2", "m/s2").
@@ -59,6 +67,11 @@ def base_unit_exponents(unit: str) -> dict[str, int]:
 
 class BuildError(RuntimeError):
     """The FMU could not be built; the message says why."""
+
+
+class ShimWarning(UserWarning):
+    """The FMU was built without the shim (or without a recorded interpreter); hosts that are not
+    Python processes then need what the message says."""
 
 
 def _component_package(name: str, source_root: Path) -> Path:
@@ -183,8 +196,11 @@ def source_fingerprint(name: str, source_root: Path = SOURCE_ROOT) -> str:
 
 
 def build_fmu(name: str, out_dir: str | Path = ".", sizes: dict[str, int] | None = None,
-              source_root: Path = SOURCE_ROOT) -> Path:
-    """Build ``<out_dir>/<name>.fmu``; returns its path. ``sizes``: e.g. {"blades": 4, "stations": 20}."""
+              source_root: Path = SOURCE_ROOT, shim: bool | None = None) -> Path:
+    """Build ``<out_dir>/<name>.fmu``; returns its path. ``sizes``: e.g. {"blades": 4, "stations": 20}.
+    ``shim``: True requires the linux64 shim (BuildError without a working C compiler), False keeps
+    pythonfmu's binary, None (default) uses the shim when a C compiler works and warns (ShimWarning)
+    when not."""
     from pythonfmu.builder import FmuBuilder
 
     if name not in COMPONENTS and source_root == SOURCE_ROOT:
@@ -202,13 +218,52 @@ def build_fmu(name: str, out_dir: str | Path = ".", sizes: dict[str, int] | None
     for key in [k for k in sys.modules if k.startswith(namespace)]:
         del sys.modules[key]
     try:
-        return _build_staged(name, target, sizes, source_root, FmuBuilder)
+        return _build_staged(name, target, sizes, source_root, FmuBuilder, shim)
     finally:
         for key in [k for k in sys.modules if k.startswith(namespace)]:
             del sys.modules[key]
 
 
-def _build_staged(name: str, target: Path, sizes, source_root: Path, FmuBuilder) -> Path:
+def _shim_files(name: str, shim: bool | None) -> dict[str, bytes] | None:
+    """The linux64 shim files (orchestrator.shim.shim_files), or None for pythonfmu's binary."""
+    from . import shim as shim_module
+
+    if shim is False:
+        return None
+    compiler = shim_module.find_c_compiler()
+    if compiler is None:
+        reason = "no C compiler found ($CC, or cc, gcc, clang on PATH)"
+    else:
+        try:
+            compiled = shim_module.compile_shim(compiler)
+        except shim_module.ShimError as exc:
+            reason = str(exc)
+        else:
+            files = {"shim": compiled, shim_module.PROBE_NAME: shim_module.PROBE_SOURCE.read_bytes()}
+            try:
+                files[shim_module.RECORD_NAME] = shim_module.runtime_record(
+                    sys.executable, PYTHON_MIN, list(PYTHON_REQUIRES)).encode()
+            except shim_module.ShimError as exc:
+                if shim:
+                    raise BuildError(f"{name}.fmu: {exc}") from exc
+                # The shim still finds an interpreter given by the user or on PATH.
+                warnings.warn(ShimWarning(f"{name}.fmu: {exc}; the FMU records no interpreter, so hosts that "
+                                          "are not Python processes need HELICOSIM_PYTHON or a fitting python3 "
+                                          "on PATH"), stacklevel=4)
+                files[shim_module.RECORD_NAME] = (f"# no interpreter recorded: {exc}\n"
+                                                  f"python_min={PYTHON_MIN}\nrequires={' '.join(PYTHON_REQUIRES)}\n"
+                                                  ).encode()
+            return files
+    if shim:
+        raise BuildError(f"{name}.fmu: the linux64 shim cannot be built: {reason}")
+    warnings.warn(ShimWarning(f"{name}.fmu keeps pythonfmu's linux64 binary ({reason}): "
+                              f"{shim_module.NO_SHIM_HOST_NEEDS}"), stacklevel=4)
+    return None
+
+
+def _build_staged(name: str, target: Path, sizes, source_root: Path, FmuBuilder, shim: bool | None) -> Path:
+    from . import shim as shim_module
+
     out_dir = target.parent
     with tempfile.TemporaryDirectory(prefix=f"helicosim_build_{name}_") as tmp:
         tmp = Path(tmp)
@@ -233,12 +288,30 @@ def _build_staged(name: str, target: Path, sizes, source_root: Path, FmuBuilder)
         if not any(n.endswith((".so", ".dll")) for n in binaries):
             raise BuildError(f"pythonfmu produced {name}.fmu without platform binaries; check the pythonfmu "
                              "installation (its resources/binaries folder)")
+        linux = [n for n in binaries if n.startswith("binaries/linux64/") and n.endswith(".so")]
+        extra = _shim_files(name, shim) if len(linux) == 1 else None
+        if shim and extra is None:
+            raise BuildError(f"{name}.fmu: pythonfmu wrote {len(linux)} linux64 binaries, the shim needs one")
         partial = out_dir / f".{name}.fmu.partial"
-        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
-            for item in zin.infolist():
-                data = zin.read(item.filename)
-                if item.filename == "modelDescription.xml":
-                    data = _postprocess(data, units)
-                zout.writestr(item, data)
-        os.replace(partial, target)
+        try:
+            with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
+                for item in zin.infolist():
+                    data = zin.read(item.filename)
+                    if item.filename == "modelDescription.xml":
+                        data = _postprocess(data, units)
+                    if extra and item.filename == linux[0]:
+                        # pythonfmu's binary under its own name, the shim under the FMU's
+                        folder = item.filename.rsplit("/", 1)[0]
+                        for arcname, content in ((shim_module.WRAPPER_NAME, data),
+                                                 (shim_module.RECORD_NAME, extra[shim_module.RECORD_NAME]),
+                                                 (shim_module.PROBE_NAME, extra[shim_module.PROBE_NAME])):
+                            info = zipfile.ZipInfo(f"{folder}/{arcname}", date_time=item.date_time)
+                            info.external_attr = item.external_attr
+                            info.compress_type = zipfile.ZIP_DEFLATED
+                            zout.writestr(info, content)
+                        data = extra["shim"]
+                    zout.writestr(item, data)
+            os.replace(partial, target)
+        finally:
+            partial.unlink(missing_ok=True)
     return target

@@ -1,0 +1,540 @@
+/* fmi2_python_shim.c: the linux64 binary of a helicosim FMU.
+ *
+ * The pythonfmu 0.7 wrapper (shipped next to this file as libpythonfmu-export.so) leaves the
+ * Python C API undefined: it expects libpython to be in the host process already, so a host that
+ * is not a Python process fails at dlopen with "undefined symbol: _Py_NoneStruct". This shim has
+ * no Python dependency of its own. At the first fmi2Instantiate it
+ *   1. uses the Python already in the process, if there is one (fmpy, libcosimpy, ...); else
+ *   2. chooses a Python runtime: HELICOSIM_PYTHON, else the file $XDG_CONFIG_HOME/helicosim/python
+ *      (default ~/.config/helicosim/python), else the interpreter recorded at `helicosim build`
+ *      (python-runtime.txt next to this file), else the python3 on PATH; an interpreter that is
+ *      not the recorded one is asked about itself by python-probe.py (version, libpython, site
+ *      folders, whether numpy and scipy import);
+ *   3. loads its libpython with RTLD_GLOBAL and initialises it with that interpreter as program
+ *      name (so a venv's pyvenv.cfg and site-packages are found) and without signal handlers,
+ *      adds the interpreter's site folders that are not yet on sys.path, and releases the GIL;
+ *   4. loads libpythonfmu-export.so (RTLD_LOCAL) and forwards every fmi2 function to it.
+ * When no runtime fits, fmi2Instantiate returns NULL after one message through the FMI logger
+ * that lists every candidate and why it did not fit. The design and the alternatives weighed are
+ * in orchestrator/shim/__init__.py.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <pthread.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <wchar.h>
+
+#include "fmi2Functions.h"
+
+extern char **environ;
+
+#define SHIM_RECORD "python-runtime.txt"
+#define SHIM_PROBE "python-probe.py"
+#define SHIM_WRAPPER "libpythonfmu-export.so"
+#define MAX_ENTRIES 16
+#define REPORT_SIZE 8192
+
+typedef struct {
+    char version[32];
+    char executable[PATH_MAX];
+    char libraries[MAX_ENTRIES][PATH_MAX];
+    int n_libraries;
+    char sites[MAX_ENTRIES][PATH_MAX];
+    int n_sites;
+    char python_min[32];
+    char requires[256];
+    char unfit[1024];
+} runtime_t;
+
+/* ------------------------------------------------------------------------------------------ */
+/* The wrapper's functions, resolved once per process.                                        */
+
+#define SHIM_FUNCTIONS(X) \
+    X(fmi2SetDebugLogging) X(fmi2Instantiate) X(fmi2FreeInstance) X(fmi2SetupExperiment) \
+    X(fmi2EnterInitializationMode) X(fmi2ExitInitializationMode) X(fmi2Terminate) X(fmi2Reset) \
+    X(fmi2GetReal) X(fmi2GetInteger) X(fmi2GetBoolean) X(fmi2GetString) \
+    X(fmi2SetReal) X(fmi2SetInteger) X(fmi2SetBoolean) X(fmi2SetString) \
+    X(fmi2GetFMUstate) X(fmi2SetFMUstate) X(fmi2FreeFMUstate) X(fmi2SerializedFMUstateSize) \
+    X(fmi2SerializeFMUstate) X(fmi2DeSerializeFMUstate) X(fmi2GetDirectionalDerivative) \
+    X(fmi2SetRealInputDerivatives) X(fmi2GetRealOutputDerivatives) X(fmi2DoStep) X(fmi2CancelStep) \
+    X(fmi2GetStatus) X(fmi2GetRealStatus) X(fmi2GetIntegerStatus) X(fmi2GetBooleanStatus) \
+    X(fmi2GetStringStatus)
+
+#define SHIM_DECLARE(name) static name##TYPE *p_##name;
+SHIM_FUNCTIONS(SHIM_DECLARE)
+
+static pthread_mutex_t load_lock = PTHREAD_MUTEX_INITIALIZER;
+static void *wrapper_handle;   /* non-NULL once every p_ pointer is set */
+static void (*p_finalize_python_interpreter)(void);
+
+/* The wrapper keeps its interpreter guard in a static std::shared_ptr, whose destructor runs among
+ * the exit handlers, and its ELF destructor assigns nullptr to that destroyed shared_ptr afterwards:
+ * the guard is released twice and the heap corrupted ("free(): corrupted unsorted chunks" when
+ * libgfortran's exit handler runs next). This handler, registered after the wrapper is loaded, runs
+ * before the static destructor (exit handlers run last-in first-out; also when the host unloads
+ * this shim) and empties the shared_ptr with the wrapper's own function, so neither later release
+ * has anything left to free. The guard did not start Python, so it does not finalise it. */
+static void release_wrapper_guard(void) {
+    if (p_finalize_python_interpreter) p_finalize_python_interpreter();
+    p_finalize_python_interpreter = NULL;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Small helpers.                                                                             */
+
+static void append(char *report, const char *fmt, const char *a, const char *b) {
+    size_t used = strlen(report);
+    if (used + 1 < REPORT_SIZE)
+        snprintf(report + used, REPORT_SIZE - used, fmt, a ? a : "", b ? b : "");
+}
+
+static void log_message(const fmi2CallbackFunctions *functions, fmi2String instance_name,
+                        fmi2Status status, const char *category, const char *message) {
+    /* The logger takes a printf format: double every '%' so that paths are shown as written. */
+    char escaped[2 * REPORT_SIZE];
+    size_t j = 0;
+    for (size_t i = 0; message[i] && j + 2 < sizeof escaped; i++) {
+        if (message[i] == '%') escaped[j++] = '%';
+        escaped[j++] = message[i];
+    }
+    escaped[j] = '\0';
+    if (functions && functions->logger)
+        functions->logger(functions->componentEnvironment, instance_name ? instance_name : "",
+                          status, category, escaped);
+    else
+        fprintf(stderr, "%s: %s\n", instance_name ? instance_name : "FMU", message);
+}
+
+static int is_executable_file(const char *path) {
+    struct stat st;
+    return path[0] && stat(path, &st) == 0 && S_ISREG(st.st_mode) && access(path, X_OK) == 0;
+}
+
+static int read_text(const char *path, char *buffer, size_t size) {
+    FILE *f = fopen(path, "r");
+    if (!f) return 0;
+    size_t n = fread(buffer, 1, size - 1, f);
+    fclose(f);
+    buffer[n] = '\0';
+    return 1;
+}
+
+static void trim(char *s) {
+    size_t n = strlen(s);
+    while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ' || s[n - 1] == '\t')) s[--n] = '\0';
+    size_t k = strspn(s, " \t");
+    if (k) memmove(s, s + k, n - k + 1);
+}
+
+static void copy(char *dst, size_t size, const char *src) {
+    snprintf(dst, size, "%s", src);
+}
+
+/* key=value lines; '#' starts a comment line. */
+static void parse_record(char *text, runtime_t *rt) {
+    char *save = NULL;
+    for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+        char *eq = strchr(line, '=');
+        if (line[0] == '#' || !eq) continue;
+        *eq = '\0';
+        const char *key = line, *value = eq + 1;
+        if (!strcmp(key, "version")) copy(rt->version, sizeof rt->version, value);
+        else if (!strcmp(key, "executable")) copy(rt->executable, sizeof rt->executable, value);
+        else if (!strcmp(key, "library") && rt->n_libraries < MAX_ENTRIES)
+            copy(rt->libraries[rt->n_libraries++], PATH_MAX, value);
+        else if (!strcmp(key, "site") && rt->n_sites < MAX_ENTRIES)
+            copy(rt->sites[rt->n_sites++], PATH_MAX, value);
+        else if (!strcmp(key, "python_min")) copy(rt->python_min, sizeof rt->python_min, value);
+        else if (!strcmp(key, "requires")) copy(rt->requires, sizeof rt->requires, value);
+        else if (!strcmp(key, "unfit")) {
+            size_t used = strlen(rt->unfit);
+            snprintf(rt->unfit + used, sizeof rt->unfit - used, "%s%s", used ? "; " : "", value);
+        }
+    }
+}
+
+/* Runs `python python-probe.py <python_min> <requires...>` and parses what it prints. */
+static int probe(const char *python, const char *probe_py, const runtime_t *wanted, runtime_t *rt,
+                 char *why, size_t why_size) {
+    char requires[256];
+    copy(requires, sizeof requires, wanted->requires);
+    char *argv[40];
+    int argc = 0;
+    argv[argc++] = (char *)python;
+    argv[argc++] = (char *)probe_py;
+    argv[argc++] = (char *)(wanted->python_min[0] ? wanted->python_min : "3");
+    char *save = NULL;
+    for (char *m = strtok_r(requires, " ", &save); m && argc < 38; m = strtok_r(NULL, " ", &save)) argv[argc++] = m;
+    argv[argc] = NULL;
+
+    int fds[2];
+    if (pipe(fds) != 0) { copy(why, why_size, "could not create a pipe to ask it about itself"); return 0; }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addclose(&actions, fds[0]);
+    pid_t pid;
+    int rc = posix_spawn(&pid, python, &actions, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(fds[1]);
+    if (rc != 0) {
+        close(fds[0]);
+        snprintf(why, why_size, "could not be started (%s)", strerror(rc));
+        return 0;
+    }
+    char out[16384];
+    size_t used = 0;
+    ssize_t n;
+    while (used + 1 < sizeof out && (n = read(fds[0], out + used, sizeof out - 1 - used)) > 0) used += (size_t)n;
+    out[used] = '\0';
+    close(fds[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !strstr(out, "executable=")) {
+        copy(why, why_size, "did not answer the probe (is it Python 3?)");
+        return 0;
+    }
+    parse_record(out, rt);
+    return 1;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Loading and starting Python.                                                               */
+
+typedef int (*int_void_fn)(void);
+
+static void *load_libpython(const runtime_t *rt, const char **loaded, char *why, size_t why_size) {
+    char errors[2048] = "";
+    for (int i = 0; i < rt->n_libraries; i++) {
+        void *h = dlopen(rt->libraries[i], RTLD_NOW | RTLD_GLOBAL);
+        if (h) { *loaded = rt->libraries[i]; return h; }
+        const char *e = dlerror();
+        size_t used = strlen(errors);
+        snprintf(errors + used, sizeof errors - used, "%s%s", used ? "; " : "", e ? e : rt->libraries[i]);
+    }
+    snprintf(why, why_size, "has no loadable shared libpython (%s); a Python built with --enable-shared, "
+             "or the distribution's libpython%s package, is needed",
+             rt->n_libraries ? errors : "none found", rt->version);
+    return NULL;
+}
+
+static int start_python(void *lib, const runtime_t *rt, char *why, size_t why_size) {
+    int_void_fn is_initialized = (int_void_fn)dlsym(lib, "Py_IsInitialized");
+    void (*initialize_ex)(int) = (void (*)(int))dlsym(lib, "Py_InitializeEx");
+    wchar_t *(*decode_locale)(const char *, size_t *) =
+        (wchar_t *(*)(const char *, size_t *))dlsym(lib, "Py_DecodeLocale");
+    void (*set_program_name)(const wchar_t *) = (void (*)(const wchar_t *))dlsym(lib, "Py_SetProgramName");
+    int (*run_simple)(const char *) = (int (*)(const char *))dlsym(lib, "PyRun_SimpleString");
+    void *(*save_thread)(void) = (void *(*)(void))dlsym(lib, "PyEval_SaveThread");
+    void *(*import_module)(const char *) = (void *(*)(const char *))dlsym(lib, "PyImport_ImportModule");
+    void *(*call_method)(void *, const char *, const char *, ...) =
+        (void *(*)(void *, const char *, const char *, ...))dlsym(lib, "PyObject_CallMethod");
+    void (*dec_ref)(void *) = (void (*)(void *))dlsym(lib, "Py_DecRef");
+    void (*err_clear)(void) = (void (*)(void))dlsym(lib, "PyErr_Clear");
+    if (!is_initialized || !initialize_ex || !decode_locale || !run_simple || !save_thread ||
+        !import_module || !call_method || !dec_ref || !err_clear) {
+        copy(why, why_size, "its libpython lacks the C API functions this FMU calls");
+        return 0;
+    }
+    if (is_initialized()) return 1;
+    /* The program name is what Python derives sys.prefix from: with the interpreter's own path,
+     * a venv's pyvenv.cfg is read and its site-packages come on sys.path. Py_SetProgramName is
+     * deprecated since 3.11 but kept in the stable ABI; the site folders below cover a Python
+     * that ignores it. The name must outlive the interpreter, so it is never freed. */
+    if (set_program_name && rt->executable[0]) {
+        wchar_t *name = decode_locale(rt->executable, NULL);
+        if (name) set_program_name(name);
+    }
+    initialize_ex(0);   /* 0: leave the host's signal handlers alone */
+    if (!is_initialized()) {
+        copy(why, why_size, "its interpreter did not start");
+        return 0;
+    }
+    void *site = import_module("site");
+    if (site) {
+        for (int i = 0; i < rt->n_sites; i++) {
+            /* addsitedir skips a folder already on sys.path and reads its .pth files */
+            void *r = call_method(site, "addsitedir", "(s)", rt->sites[i]);
+            if (r) dec_ref(r); else err_clear();
+        }
+        dec_ref(site);
+    } else {
+        err_clear();
+    }
+    /* The wrapper takes the GIL with PyGILState_Ensure in every call, from any host thread. The
+     * interpreter is never finalised: numpy cannot be initialised twice in one process. */
+    save_thread();
+    return 1;
+}
+
+/* The folder this shim was loaded from (binaries/linux64 of the extracted FMU). */
+static void shim_folder(char *folder, size_t size) {
+    Dl_info info;
+    folder[0] = '\0';
+    if (dladdr((void *)&shim_folder, &info) && info.dli_fname) {
+        copy(folder, size, info.dli_fname);
+        char *slash = strrchr(folder, '/');
+        if (slash) *slash = '\0'; else copy(folder, size, ".");
+    }
+}
+
+static int config_file_python(char *path, size_t size, char *config_path, size_t config_size) {
+    const char *xdg = getenv("XDG_CONFIG_HOME");
+    const char *home = getenv("HOME");
+    if (xdg && xdg[0]) snprintf(config_path, config_size, "%s/helicosim/python", xdg);
+    else if (home && home[0]) snprintf(config_path, config_size, "%s/.config/helicosim/python", home);
+    else return 0;
+    char text[PATH_MAX + 2];
+    if (!read_text(config_path, text, sizeof text)) return 0;
+    char *nl = strchr(text, '\n');
+    if (nl) *nl = '\0';
+    trim(text);
+    copy(path, size, text);
+    return 1;
+}
+
+static int path_python(char *path, size_t size) {
+    const char *env_path = getenv("PATH");
+    if (!env_path) return 0;
+    char dirs[8192];
+    copy(dirs, sizeof dirs, env_path);
+    char *save = NULL;
+    for (char *d = strtok_r(dirs, ":", &save); d; d = strtok_r(NULL, ":", &save)) {
+        snprintf(path, size, "%s/python3", d[0] ? d : ".");
+        if (is_executable_file(path)) return 1;
+    }
+    return 0;
+}
+
+/* Tries one interpreter: probed unless it is the recorded one, then libpython loaded and started. */
+static int try_runtime(const char *label, const char *python, const runtime_t *recorded, int probe_it,
+                       const char *probe_py, char *report, char *chosen, size_t chosen_size) {
+    static runtime_t rt;   /* large; used under load_lock only */
+    char why[4096] = "";
+    memset(&rt, 0, sizeof rt);
+    if (!is_executable_file(python)) {
+        append(report, "\n  - %s %s: no such executable file", label, python);
+        return 0;
+    }
+    if (probe_it) {
+        if (!probe(python, probe_py, recorded, &rt, why, sizeof why)) {
+            append(report, "\n  - %s %s: ", label, python);
+            append(report, "%s%s", why, NULL);
+            return 0;
+        }
+        if (rt.unfit[0]) {
+            append(report, "\n  - %s %s: ", label, python);
+            append(report, "%s%s", rt.unfit, NULL);
+            return 0;
+        }
+    } else {
+        rt = *recorded;
+    }
+    const char *loaded = "";
+    void *lib = load_libpython(&rt, &loaded, why, sizeof why);
+    if (!lib || !start_python(lib, &rt, why, sizeof why)) {
+        append(report, "\n  - %s %s: ", label, python);
+        append(report, "%s%s", why, NULL);
+        return 0;
+    }
+    snprintf(chosen, chosen_size, "Python %s of %s %s (%s)", rt.version, label, python, loaded);
+    return 1;
+}
+
+static int ensure_python(char *report, char *chosen, size_t chosen_size, const char *folder) {
+    int_void_fn already = (int_void_fn)dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (already && already()) {
+        copy(chosen, chosen_size, "the Python already running in this process");
+        return 1;
+    }
+    static runtime_t recorded;
+    memset(&recorded, 0, sizeof recorded);
+    char path[PATH_MAX + 64], text[32768], probe_py[PATH_MAX + 64], python[PATH_MAX + 2], config[PATH_MAX + 64];
+    snprintf(path, sizeof path, "%s/" SHIM_RECORD, folder);
+    snprintf(probe_py, sizeof probe_py, "%s/" SHIM_PROBE, folder);
+    if (read_text(path, text, sizeof text)) parse_record(text, &recorded);
+    else append(report, "\n  - the interpreter recorded at build time: %s is missing%s", path, NULL);
+
+    const char *override = getenv("HELICOSIM_PYTHON");
+    if (override && override[0])   /* an explicit choice: nothing else is tried */
+        return try_runtime("HELICOSIM_PYTHON =", override, &recorded, 1, probe_py, report, chosen, chosen_size);
+    if (config_file_python(python, sizeof python, config, sizeof config)) {
+        char label[PATH_MAX + 128];
+        snprintf(label, sizeof label, "the interpreter named in %s,", config);
+        return try_runtime(label, python, &recorded, 1, probe_py, report, chosen, chosen_size);
+    }
+    if (recorded.executable[0] &&
+        try_runtime("the interpreter recorded at build time,", recorded.executable, &recorded, 0, probe_py,
+                    report, chosen, chosen_size))
+        return 1;
+    if (path_python(python, sizeof python))
+        return try_runtime("python3 on PATH,", python, &recorded, 1, probe_py, report, chosen, chosen_size);
+    append(report, "\n  - python3 on PATH: none in PATH=%s%s", getenv("PATH") ? getenv("PATH") : "(unset)", NULL);
+    return 0;
+}
+
+static int load_wrapper(const fmi2CallbackFunctions *functions, fmi2String instance_name, fmi2Boolean logging_on) {
+    if (wrapper_handle) return 1;
+    char folder[PATH_MAX], report[REPORT_SIZE] = "", chosen[PATH_MAX + 256] = "";
+    shim_folder(folder, sizeof folder);
+    if (!ensure_python(report, chosen, sizeof chosen, folder)) {
+        char message[REPORT_SIZE + 512];
+        snprintf(message, sizeof message,
+                 "helicosim FMU: no Python runtime fits (a Python >= 3.11 with numpy and scipy and a shared "
+                 "libpython). Tried:%s\nSet HELICOSIM_PYTHON to such an interpreter, or write its path in "
+                 "~/.config/helicosim/python.", report);
+        log_message(functions, instance_name, fmi2Error, "logStatusError", message);
+        return 0;
+    }
+    char wrapper[PATH_MAX + 64];
+    snprintf(wrapper, sizeof wrapper, "%s/" SHIM_WRAPPER, folder);
+    void *h = dlopen(wrapper, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        char message[REPORT_SIZE];
+        const char *e = dlerror();
+        snprintf(message, sizeof message, "helicosim FMU: could not load the pythonfmu wrapper %s with %s: %s",
+                 wrapper, chosen, e ? e : "");
+        log_message(functions, instance_name, fmi2Error, "logStatusError", message);
+        return 0;
+    }
+#define SHIM_RESOLVE(name) \
+    if (!(p_##name = (name##TYPE *)dlsym(h, #name))) { \
+        log_message(functions, instance_name, fmi2Error, "logStatusError", \
+                    "helicosim FMU: the pythonfmu wrapper lacks " #name); \
+        dlclose(h); \
+        return 0; \
+    }
+    SHIM_FUNCTIONS(SHIM_RESOLVE)
+    p_finalize_python_interpreter = (void (*)(void))dlsym(h, "finalizePythonInterpreter");
+    if (p_finalize_python_interpreter) atexit(release_wrapper_guard);
+    wrapper_handle = h;
+    if (logging_on) {
+        char message[PATH_MAX + 512];
+        snprintf(message, sizeof message, "helicosim FMU: running on %s", chosen);
+        log_message(functions, instance_name, fmi2OK, "logAll", message);
+    }
+    return 1;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* The FMI 2.0 co-simulation interface, forwarded.                                            */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    pthread_mutex_lock(&load_lock);
+    int loaded = load_wrapper(functions, instanceName, loggingOn);
+    pthread_mutex_unlock(&load_lock);
+    if (!loaded) return NULL;
+    return p_fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+}
+
+/* Every other function takes a component that fmi2Instantiate returned, so the wrapper is loaded;
+ * a host that calls one with NULL gets fmi2Error instead of a crash. */
+#define SHIM_GUARD(c) if (!wrapper_handle || !(c)) return fmi2Error;
+
+void fmi2FreeInstance(fmi2Component c) { if (wrapper_handle && c) p_fmi2FreeInstance(c); }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    SHIM_GUARD(c) return p_fmi2SetDebugLogging(c, loggingOn, nCategories, categories);
+}
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    SHIM_GUARD(c) return p_fmi2SetupExperiment(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+}
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { SHIM_GUARD(c) return p_fmi2EnterInitializationMode(c); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { SHIM_GUARD(c) return p_fmi2ExitInitializationMode(c); }
+fmi2Status fmi2Terminate(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Terminate(c); }
+fmi2Status fmi2Reset(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Reset(c); }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    SHIM_GUARD(c) return p_fmi2GetReal(c, vr, nvr, value);
+}
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    SHIM_GUARD(c) return p_fmi2GetInteger(c, vr, nvr, value);
+}
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    SHIM_GUARD(c) return p_fmi2GetBoolean(c, vr, nvr, value);
+}
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    SHIM_GUARD(c) return p_fmi2GetString(c, vr, nvr, value);
+}
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    SHIM_GUARD(c) return p_fmi2SetReal(c, vr, nvr, value);
+}
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    SHIM_GUARD(c) return p_fmi2SetInteger(c, vr, nvr, value);
+}
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    SHIM_GUARD(c) return p_fmi2SetBoolean(c, vr, nvr, value);
+}
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    SHIM_GUARD(c) return p_fmi2SetString(c, vr, nvr, value);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    SHIM_GUARD(c) return p_fmi2GetFMUstate(c, FMUstate);
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    SHIM_GUARD(c) return p_fmi2SetFMUstate(c, FMUstate);
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    SHIM_GUARD(c) return p_fmi2FreeFMUstate(c, FMUstate);
+}
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    SHIM_GUARD(c) return p_fmi2SerializedFMUstateSize(c, FMUstate, size);
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
+    SHIM_GUARD(c) return p_fmi2SerializeFMUstate(c, FMUstate, serializedState, size);
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    SHIM_GUARD(c) return p_fmi2DeSerializeFMUstate(c, serializedState, size, FMUstate);
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    SHIM_GUARD(c) return p_fmi2GetDirectionalDerivative(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    SHIM_GUARD(c) return p_fmi2SetRealInputDerivatives(c, vr, nvr, order, value);
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    SHIM_GUARD(c) return p_fmi2GetRealOutputDerivatives(c, vr, nvr, order, value);
+}
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    SHIM_GUARD(c) return p_fmi2DoStep(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+}
+fmi2Status fmi2CancelStep(fmi2Component c) { SHIM_GUARD(c) return p_fmi2CancelStep(c); }
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    SHIM_GUARD(c) return p_fmi2GetStatus(c, s, value);
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    SHIM_GUARD(c) return p_fmi2GetRealStatus(c, s, value);
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    SHIM_GUARD(c) return p_fmi2GetIntegerStatus(c, s, value);
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    SHIM_GUARD(c) return p_fmi2GetBooleanStatus(c, s, value);
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    SHIM_GUARD(c) return p_fmi2GetStringStatus(c, s, value);
+}
