@@ -309,3 +309,40 @@ def test_fmpy_validates_the_shim_fmus(fmus):
 
     for name, f in fmus.items():
         assert validate_fmu(str(f.path)) == [], name
+
+
+def _libcosimc() -> Path | None:
+    try:
+        import libcosimpy
+    except ImportError:
+        return None
+    lib = Path(libcosimpy.__file__).parent / "libcosimc" / "libcosimc.so"
+    return lib if lib.is_file() else None
+
+
+@pytest.mark.skipif(_libcosimc() is None, reason="libcosimpy (with its libcosimc.so) is not installed")
+@pytest.mark.parametrize("name, outputs", [("fuselage", ("w", "u")), ("rotor", ("hub.F[3]", "CT", "psi[1]")),
+                                           ("inflow", ("lambda0", "psi[1]"))])
+def test_libcosim_from_a_c_program_runs_the_fmus(host, fmus, tmp_path, name, outputs):
+    """libcosim's own FMU loader (FMI Library), in a C program, with the scrubbed environment: the same
+    values as the minimal host given libcosim's time points and steps (integer nanoseconds; the step is
+    the difference of the two time points in seconds), rtol 1e-12."""
+    lib = _libcosimc()
+    exe = tmp_path / "cosim_host"
+    subprocess.run([COMPILER, "-O1", "-o", str(exe), str(HOST_SOURCE.with_name("cosim_host.c")), f"-L{lib.parent}",
+                    "-lcosimc", f"-Wl,-rpath,{lib.parent}"], check=True, capture_output=True, text=True)
+    f = fmus[name]
+    step_ns, n = 1292836, 20                 # 2 deg of azimuth at 27 rad/s
+    vrs = [str(f.vr[o]) for o in outputs]
+    done = subprocess.run([str(exe), str(f.path), str(step_ns), str(n), *vrs], cwd=tmp_path,
+                          env=clean_env(tmp_path), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    rows = getr_rows(done.stdout)
+    assert rows.shape == (n, len(outputs)) and np.all(np.isfinite(rows))
+    times = [i * step_ns / 1e9 for i in range(n + 1)]
+    lines = start(f, 0) + [ln for i in range(n) for ln in (f"step 0 {times[i]!r} {times[i + 1] - times[i]!r}",
+                                                             f"getr 0 {' '.join(vrs)}")]
+    reference = run_host(host, lines + stop(0), tmp_path, clean_env(tmp_path))
+    np.testing.assert_allclose(rows, getr_rows(reference.stdout), rtol=1e-12, atol=1e-12)
+    if name == "fuselage":
+        np.testing.assert_allclose(rows[:, 0], G * np.array(times[1:]), rtol=1e-3)
