@@ -6,6 +6,7 @@
  *   instantiate S NAME GUID URI LOG   fmi2Instantiate (co-simulation, LOG = 0 or 1)
  *   setup S T0                        fmi2SetupExperiment (no tolerance, no stop time)
  *   enter S / exit S / terminate S / free S
+ *   unload S                          dlclose
  *   setr S VR VALUE [VR VALUE ...]    fmi2SetReal;  seti: fmi2SetInteger
  *   sets S VR TEXT                    fmi2SetString (TEXT without spaces)
  *   step S T H                        fmi2DoStep
@@ -97,6 +98,9 @@ int main(int argc, char **argv) {
             RESOLVE(exit_init, fmi2ExitInitializationMode) RESOLVE(terminate, fmi2Terminate)
             RESOLVE(set_real, fmi2SetReal) RESOLVE(set_integer, fmi2SetInteger)
             RESOLVE(set_string, fmi2SetString) RESOLVE(get_real, fmi2GetReal) RESOLVE(do_step, fmi2DoStep)
+        } else if (!strcmp(cmd, "unload")) {
+            if (dlclose(s->handle) != 0) { printf("dlclose failed: %s\n", dlerror()); return 4; }
+            s->handle = NULL;
         } else if (!strcmp(cmd, "instantiate")) {
             char *name = strtok_r(NULL, " \n", &save), *guid = strtok_r(NULL, " \n", &save);
             char *uri = strtok_r(NULL, " \n", &save), *log = strtok_r(NULL, " \n", &save);

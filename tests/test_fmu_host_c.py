@@ -243,6 +243,21 @@ def test_three_fmus_share_one_runtime_in_one_c_host(host, fmus, tmp_path):
         np.testing.assert_allclose(getr_rows(done.stdout, slot), getr_rows(single.stdout, 0), rtol=1e-12, atol=1e-12)
 
 
+def test_an_fmu_unloaded_and_loaded_again_in_a_c_host(host, fmus, tmp_path):
+    """A host that dlcloses the FMU after a run and loads it again (and a second extraction of it)
+    gets the same values each time; the interpreter stays loaded in between."""
+    f = fmus["fuselage"]
+    other = f.copy_to(tmp_path / "second_extraction")
+    run = fuselage_script(f, n=10)
+    lines = run + ["unload 0"] + run + ["unload 0"] + fuselage_script(other, n=10)
+    done = run_host(host, lines, tmp_path, clean_env(tmp_path))
+    assert done.returncode == 0, done.stdout + done.stderr
+    rows = getr_rows(done.stdout)
+    assert rows.shape == (30, 2)
+    np.testing.assert_array_equal(rows[10:20], rows[:10])
+    np.testing.assert_array_equal(rows[20:], rows[:10])
+
+
 def _with_record(f: Fmu, folder: Path, executable: str) -> Fmu:
     """A copy of the extracted FMU whose recorded interpreter is ``executable``."""
     copy = f.copy_to(folder)
