@@ -258,12 +258,14 @@ def test_an_fmu_unloaded_and_loaded_again_in_a_c_host(host, fmus, tmp_path):
     np.testing.assert_array_equal(rows[20:], rows[:10])
 
 
-def _with_record(f: Fmu, folder: Path, executable: str) -> Fmu:
-    """A copy of the extracted FMU whose recorded interpreter is ``executable``."""
+def _with_record(f: Fmu, folder: Path, executable: str | None) -> Fmu:
+    """A copy of the extracted FMU whose recorded interpreter is ``executable`` (None: no interpreter
+    recorded, as a build by a Python without a shared libpython writes it)."""
     copy = f.copy_to(folder)
     record = copy.binary.parent / shim_module.RECORD_NAME
-    record.write_text("\n".join(f"executable={executable}" if ln.startswith("executable=") else ln
-                                for ln in record.read_text().splitlines()) + "\n")
+    lines = [(f"executable={executable}" if executable else None) if ln.startswith("executable=") else ln
+             for ln in record.read_text().splitlines()]
+    record.write_text("\n".join(ln for ln in lines if ln is not None) + "\n")
     return copy
 
 
@@ -309,6 +311,13 @@ def test_a_missing_runtime_is_an_error_with_a_message_not_a_crash(host, fmus, tm
     assert "recorded at build time, /nonexistent/bin/python: no such executable file" in message
     assert f"python3 on PATH, {fake_bin}/python3: did not answer the probe" in message
     assert "Set HELICOSIM_PYTHON" in message
+
+    # no interpreter recorded, no python3 on PATH
+    bare = _with_record(f, tmp_path / "bare", None)
+    done = run_host(host, fuselage_script(bare, n=1), tmp_path, clean_env(tmp_path, path="/nonexistent"))
+    assert done.returncode == 3, done.stdout + done.stderr
+    message = log_lines(done.stdout)[0]
+    assert "recorded at build time: none in" in message and "python3 on PATH: none in PATH=/nonexistent" in message
 
 
 def test_without_the_shim_a_c_host_cannot_load_the_fmu(host, tmp_path):

@@ -361,7 +361,8 @@ static int ensure_python(char *report, char *chosen, size_t chosen_size, const c
     char path[PATH_MAX + 64], text[32768], probe_py[PATH_MAX + 64], python[PATH_MAX + 2], config[PATH_MAX + 64];
     snprintf(path, sizeof path, "%s/" SHIM_RECORD, folder);
     snprintf(probe_py, sizeof probe_py, "%s/" SHIM_PROBE, folder);
-    if (read_text(path, text, sizeof text)) parse_record(text, &recorded);
+    int have_record = read_text(path, text, sizeof text);
+    if (have_record) parse_record(text, &recorded);
     else append(report, "\n  - the interpreter recorded at build time: %s is missing%s", path, NULL);
 
     const char *override = getenv("HELICOSIM_PYTHON");
@@ -372,10 +373,13 @@ static int ensure_python(char *report, char *chosen, size_t chosen_size, const c
         snprintf(label, sizeof label, "the interpreter named in %s,", config);
         return try_runtime(label, python, &recorded, 1, probe_py, report, chosen, chosen_size);
     }
-    if (recorded.executable[0] &&
-        try_runtime("the interpreter recorded at build time,", recorded.executable, &recorded, 0, probe_py,
-                    report, chosen, chosen_size))
-        return 1;
+    if (recorded.executable[0]) {
+        if (try_runtime("the interpreter recorded at build time,", recorded.executable, &recorded, 0, probe_py,
+                        report, chosen, chosen_size))
+            return 1;
+    } else if (have_record) {
+        append(report, "\n  - the interpreter recorded at build time: none in %s%s", path, NULL);
+    }
     if (path_python(python, sizeof python))
         return try_runtime("python3 on PATH,", python, &recorded, 1, probe_py, report, chosen, chosen_size);
     append(report, "\n  - python3 on PATH: none in PATH=%s%s", getenv("PATH") ? getenv("PATH") : "(unset)", NULL);
