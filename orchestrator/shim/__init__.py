@@ -16,7 +16,10 @@ one, else the python3 on PATH, loads that interpreter's libpython with RTLD_GLOB
 the interpreter as program name (a venv's ``pyvenv.cfg`` then gives sys.prefix and its
 site-packages) and without signal handlers, adds its site folders, releases the GIL, loads the
 pythonfmu binary and forwards every fmi2 function. When none fits, fmi2Instantiate returns NULL
-after one logger message naming each candidate and why it failed. An explicit choice (the
+after one logger message naming each candidate and why it failed. The shim also empties
+pythonfmu's static interpreter guard from an exit handler: left alone, pythonfmu 0.7 releases it
+twice at process exit and corrupts the heap (a C host aborted with "free(): corrupted unsorted
+chunks" after every FMI call had succeeded). An explicit choice (the
 variable or the file) comes before the recorded interpreter: an override that a working recorded
 interpreter silently beat could not do its job (a venv that lacks a package, another machine).
 
@@ -30,8 +33,8 @@ Alternatives weighed:
 - *Rebuild pythonfmu's C++ wrapper linked to libpython*: needs CMake, a C++ compiler and the
   Python headers at build time, ties the FMU to one Python version, same sys.path problem.
 - *A prebuilt shim binary in the package*: no compiler needed, but a binary in the source tree
-  cannot be reviewed; the shim has no Python dependency, so compiling its ~400 lines with the
-  system ``cc`` takes well under a second, and CI and developer machines have one.
+  cannot be reviewed; the shim has no Python dependency, so compiling its ~550 lines with the
+  system ``cc`` takes under a second (0.65 s measured), and CI and developer machines have one.
 - *Start Python in a separate process and talk to it* (a proxy FMU): works with any Python, but
   every fmi2 call crosses a process boundary (tens of microseconds) and the FMU then needs its
   own server protocol; far more code than the problem needs.
