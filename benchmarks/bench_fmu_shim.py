@@ -105,7 +105,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench_fmu_shim_") as tmp:
         tmp = Path(tmp)
         host = tmp / "fmi2_host"
-        subprocess.run([compiler, "-O1", f"-I{shim_module.fmi2_headers()}", "-o", str(host),
+        subprocess.run([*compiler, "-O1", f"-I{shim_module.fmi2_headers()}", "-o", str(host),
                         str(Path(__file__).resolve().parents[1] / "tests" / "fmi2_host.c"), "-ldl"], check=True)
         clean = {"PATH": "/usr/bin:/bin", "HOME": str(tmp)}
         preload = {"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": str(tmp), "LD_PRELOAD": probe[0]}

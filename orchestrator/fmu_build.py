@@ -225,7 +225,8 @@ def build_fmu(name: str, out_dir: str | Path = ".", sizes: dict[str, int] | None
 
 
 def _shim_files(name: str, shim: bool | None) -> dict[str, bytes] | None:
-    """The linux64 shim files (orchestrator.shim.shim_files), or None for pythonfmu's binary."""
+    """The files that join binaries/linux64 ("shim": the FMU's new <id>.so, the runtime record and the
+    probe), or None for pythonfmu's binary alone."""
     from . import shim as shim_module
 
     if shim is False:

@@ -68,7 +68,7 @@ def host(tmp_path_factory) -> Path:
     from orchestrator.shim import fmi2_headers
 
     out = tmp_path_factory.mktemp("host") / "fmi2_host"
-    subprocess.run([COMPILER, "-O1", "-Wall", f"-I{fmi2_headers()}", "-o", str(out), str(HOST_SOURCE), "-ldl"],
+    subprocess.run([*COMPILER, "-O1", "-Wall", f"-I{fmi2_headers()}", "-o", str(out), str(HOST_SOURCE), "-ldl"],
                    check=True, capture_output=True, text=True)
     return out
 
@@ -353,7 +353,7 @@ def test_libcosim_from_a_c_program_runs_the_fmus(host, fmus, tmp_path, name, out
     the difference of the two time points in seconds), rtol 1e-12."""
     lib = _libcosimc()
     exe = tmp_path / "cosim_host"
-    subprocess.run([COMPILER, "-O1", "-o", str(exe), str(HOST_SOURCE.with_name("cosim_host.c")), f"-L{lib.parent}",
+    subprocess.run([*COMPILER, "-O1", "-o", str(exe), str(HOST_SOURCE.with_name("cosim_host.c")), f"-L{lib.parent}",
                     "-lcosimc", f"-Wl,-rpath,{lib.parent}"], check=True, capture_output=True, text=True)
     f = fmus[name]
     step_ns, n = 1292836, 20                 # 2 deg of azimuth at 27 rad/s

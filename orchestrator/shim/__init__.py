@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -63,22 +64,24 @@ NO_SHIM_HOST_NEEDS = ("a host that is not a Python process must be started with 
                       "LD_PRELOAD=<the libpython3.X.so of a Python with numpy and scipy> and that Python's "
                       "bin folder (an activated venv) first on PATH")
 
-_compiled: dict[tuple[str, str], bytes] = {}
+_compiled: dict[tuple[str, str], bytes] = {}   # (source digest, compiler command) -> shared library
 
 
 class ShimError(RuntimeError):
     """The shim could not be compiled or the interpreter described; the message says why."""
 
 
-def find_c_compiler() -> str | None:
-    """``$CC`` if set (an empty or unknown one means none), else cc, gcc or clang on PATH."""
+def find_c_compiler() -> list[str] | None:
+    """The compiler command: ``$CC`` if set (split like a shell word list, e.g. "gcc -m64"; an empty
+    or unknown one means none), else cc, gcc or clang on PATH."""
     if "CC" in os.environ:
-        cc = os.environ["CC"].strip()
-        return shutil.which(cc) if cc else None
+        words = shlex.split(os.environ["CC"])
+        found = shutil.which(words[0]) if words else None
+        return [found, *words[1:]] if found else None
     for name in ("cc", "gcc", "clang"):
         found = shutil.which(name)
         if found:
-            return found
+            return [found]
     return None
 
 
@@ -92,21 +95,23 @@ def fmi2_headers() -> Path:
     return folder
 
 
-def compile_shim(compiler: str) -> bytes:
-    """The shim's shared library, compiled with ``compiler`` (cached per source and compiler)."""
+def compile_shim(compiler: list[str]) -> bytes:
+    """The shim's shared library, compiled with the command ``compiler`` (cached per source and
+    compiler)."""
     digest = hashlib.sha256(SHIM_SOURCE.read_bytes()).hexdigest()
-    key = (digest, compiler)
+    key = (digest, " ".join(compiler))
     if key not in _compiled:
         with tempfile.TemporaryDirectory(prefix="helicosim_shim_") as tmp:
             out = Path(tmp) / "shim.so"
-            cmd = [compiler, "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden",
+            cmd = [*compiler, "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wextra", "-fvisibility=hidden",
                    f"-I{fmi2_headers()}", "-o", str(out), str(SHIM_SOURCE), "-ldl", "-lpthread"]
             try:
                 done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
             except (OSError, subprocess.TimeoutExpired) as exc:
-                raise ShimError(f"the C compiler {compiler} could not be run: {exc}") from exc
+                raise ShimError(f"the C compiler {' '.join(compiler)} could not be run: {exc}") from exc
             if done.returncode != 0 or not out.is_file():
-                raise ShimError(f"the C compiler {compiler} failed on {SHIM_SOURCE.name}:\n{done.stderr.strip()}")
+                raise ShimError(f"the C compiler {' '.join(compiler)} failed on {SHIM_SOURCE.name}:\n"
+                                f"{done.stderr.strip()}")
             _compiled[key] = out.read_bytes()
     return _compiled[key]
 
@@ -131,12 +136,3 @@ def runtime_record(python: str, min_version: str, requires: list[str]) -> str:
     header = ["# The Python runtime that this FMU's shim loads in hosts that are not Python processes,",
               "# recorded by `helicosim build` (orchestrator/shim). Edit `executable` and `library` to move it."]
     return "\n".join(header + lines + [f"python_min={min_version}", f"requires={' '.join(requires)}"]) + "\n"
-
-
-def shim_files(compiler: str, python: str = sys.executable, min_version: str = "3.11",
-               requires: tuple[str, ...] = ("numpy", "scipy")) -> dict[str, bytes]:
-    """The files that join ``binaries/linux64/`` besides pythonfmu's binary (renamed ``WRAPPER_NAME``):
-    ``"shim"`` (the FMU's new ``<id>.so``), ``RECORD_NAME`` and ``PROBE_NAME``."""
-    return {"shim": compile_shim(compiler),
-            RECORD_NAME: runtime_record(python, min_version, list(requires)).encode(),
-            PROBE_NAME: PROBE_SOURCE.read_bytes()}
