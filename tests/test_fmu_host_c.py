@@ -19,8 +19,6 @@ References:
 from __future__ import annotations
 
 import math
-import os
-import shutil
 import subprocess
 import sys
 import zipfile
