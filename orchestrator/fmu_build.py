@@ -183,10 +183,16 @@ def _postprocess(model_description: bytes, units: dict[str, str]) -> bytes:
 
 
 def source_fingerprint(name: str, source_root: Path = SOURCE_ROOT) -> str:
-    """SHA-256 of every file an FMU of ``name`` ships (common, the component, data)."""
+    """SHA-256 of every file an FMU of ``name`` ships (common, the component, data) and of the C shim
+    that becomes its binary (a changed shim rebuilds the on-demand FMUs too)."""
     import hashlib
 
     digest = hashlib.sha256()
+    shim = Path(__file__).resolve().parent / "shim"
+    for f in sorted(shim.glob("*")) if shim.is_dir() else []:
+        if f.is_file() and f.suffix in (".c", ".py"):
+            digest.update(f.name.encode())
+            digest.update(f.read_bytes())
     for sub in ("common", name, "data"):
         for f in sorted((source_root / sub).rglob("*")):
             if f.is_file() and "__pycache__" not in f.parts and f.suffix != ".pyc":
