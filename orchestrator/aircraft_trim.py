@@ -225,6 +225,7 @@ class AircraftTrimResult:
     wall_s: float
     revolutions: float
     stages: list[dict] = field(default_factory=list)
+    trim_time: float = 0.0                    # s, simulation time at the end of the recorded revolution
 
     @property
     def residuals_physical(self) -> tuple[np.ndarray, np.ndarray]:
@@ -342,8 +343,7 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
         trim.time += n * trim.h
         revs += 1
         result = AircraftTrimResult(bool(res.converged), res.unknowns, res, last, fc, time.perf_counter() - start,
-                                    revs, stages)
-        result.trim_time = trim.time
+                                    revs, stages, trim.time)
         if not res.converged:
             worst = int(np.argmax(np.abs(res.residuals)))
             say(f"  trim did not converge: largest residual {targets[worst].output} = "

@@ -193,3 +193,34 @@ def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
     finally:
         prescribed.terminate()
         free.terminate()
+
+
+@pytest.mark.parametrize("condition", ["climb", "turn"])
+def test_climb_and_coordinated_turn_trims(trimmed, condition):
+    """Steady climb and steady coordinated turn on the same reduced aircraft, in-process, against the
+    level-flight trim of the module fixture. Climb at gamma = 0.05 rad: the main- plus tail-rotor
+    power rises by the climb power W V sin(gamma) within 20 % (the induced and profile powers change
+    little at constant airspeed). Turn at 0.05 rad/s: the roll attitude grows by the coordinated bank
+    angle atan(V psi_dot / g) within 1.5 deg (the level-flight roll offset from the tail-rotor side force
+    stays)."""
+    from orchestrator.aircraft_trim import trim_aircraft
+    from orchestrator.system import parse_system
+    from orchestrator import trim_report
+
+    _, _, level = trimmed
+    extra = {"flight_path_angle": 0.05} if condition == "climb" else {"turn_rate": 0.05}
+    spec = parse_system(tomllib.loads(reduced_system_text(**extra)))
+    result, _, names = trim_aircraft(spec, backend="in-process", tolerance=TOLERANCE)
+    assert result.converged
+    doc = trim_report.summary(result, "variant", names)
+    fc = doc["flight_condition"]
+    if condition == "climb":
+        climb_power = fc["gross_weight_N"] * fc["airspeed_m_s"] * math.sin(0.05)
+        rise = (doc["rotor"]["power_W"] + doc["rotor"]["tail_power_W"]) \
+            - (level["rotor"]["power_W"] + level["rotor"]["tail_power_W"])
+        print("climb power rise", rise, "W V sin(gamma)", climb_power)
+        assert rise == pytest.approx(climb_power, rel=0.2)
+    else:
+        bank = math.degrees(math.atan(fc["airspeed_m_s"] * 0.05 / 9.80665))
+        print("roll", doc["attitude_deg"]["roll"], "level", level["attitude_deg"]["roll"], "bank", bank)
+        assert doc["attitude_deg"]["roll"] - level["attitude_deg"]["roll"] == pytest.approx(bank, abs=1.5)
