@@ -202,12 +202,14 @@ class PeriodicTrim:
         self.say(f"  trim iteration 0: |residual| = {np.linalg.norm(r):.3e}, periodicity {per:.2e}"
                  f" ({settles} settling evaluations)")
         jac = None if jacobian is None else np.array(jacobian, dtype=float)
-        borrowed = jac is not None
+        borrowed = jac is not None      # from elsewhere: rebuilt at once when its first step fails
+        fresh = False                   # built by finite differences at the current point
         for it in range(1, max_iterations + 1):
             if np.max(np.abs(r)) < tol and per < tol:
                 return TrimResult(True, x, r, it - 1, self.evaluations, per, history, measured, jac)
             if jac is None:
                 jac, r = self._jacobian(x, steps)
+                fresh = True
             try:
                 dx = -np.linalg.solve(jac, r)
             except np.linalg.LinAlgError:
@@ -220,21 +222,21 @@ class PeriodicTrim:
                 # compare settled residuals: right after a step the transient it started inflates
                 # the residual, and an unsettled residual would also corrupt the Broyden update
                 r_new, m_new, per_new, settles = self.settle(x_new, r_new, m_new, per_new, tol)
-                if np.linalg.norm(r_new) < np.linalg.norm(r) or lam < 0.13:
+                if np.linalg.norm(r_new) < np.linalg.norm(r) or lam < 0.13 or borrowed:
                     break
-                if borrowed:
-                    break                      # rebuild the borrowed Jacobian rather than halve along it
                 self.master.set_state(start[0])
                 self.time = start[1]
                 lam *= 0.5
-            if borrowed and np.linalg.norm(r_new) >= np.linalg.norm(r):
-                # the borrowed Jacobian points the wrong way here: back to the start, build our own
+            if not fresh and np.linalg.norm(r_new) >= np.linalg.norm(r):
+                # a borrowed or Broyden-updated Jacobian that no longer points downhill: back to the
+                # start of the step and build the Jacobian here by finite differences
                 self.master.set_state(start[0])
                 self.time = start[1]
                 self._apply(x)
                 jac, borrowed = None, False
-                self.say(f"  trim iteration {it}: the starting Jacobian did not lower the residual; rebuilding it")
+                self.say(f"  trim iteration {it}: the Jacobian did not lower the residual; rebuilding it here")
                 continue
+            fresh = False
             s = x_new - x
             y = r_new - r
             if np.dot(s, s) > 0:
