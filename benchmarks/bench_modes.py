@@ -1,4 +1,4 @@
-"""Benchmark of the elastic blade (issue 3): UH-60A modes, fan plot, and the time-domain calls.
+"""Benchmark of the elastic blade: UH-60A modes, fan plot, and the time-domain calls.
 
 Run: ``python benchmarks/bench_modes.py``; prints one JSON object (seconds, best of N repeats).
 """

@@ -1,4 +1,4 @@
-"""NASA Langley LDV inflow comparison (issue 6): prints one JSON object and writes a PNG.
+"""NASA Langley LDV inflow comparison: prints one JSON object and writes a PNG.
 
 Runs the trimmed rigid-blade rotor + Peters-He inflow of ``tests/test_rotor_ldv.py`` (same code,
 imported) for mu = 0.15 and 0.23 and reports, per case: the trimmed controls (and the measured

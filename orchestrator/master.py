@@ -1,4 +1,4 @@
-"""Fixed-step co-simulation master (DESIGN.md section 7).
+"""Fixed-step co-simulation master (docs/design.md, section 7).
 
 - Communication step h from the azimuth step (below 5 deg) and the rotor speed; time is always
   ``t_k = t0 + k h``, never accumulated.
@@ -282,7 +282,7 @@ def share_flight_condition(spec: SystemSpec) -> None:
 
 def share_rotor_parameters(spec: SystemSpec) -> None:
     """Rotor and inflow share the station radii, rotor radius, speed and air density
-    (DESIGN.md section 5). What a system gives neither is filled in from the rotor's definition;
+    (docs/design.md, section 5). What a system gives neither is filled in from the rotor's definition;
     what it gives both must agree."""
     rotors = [c for c in spec.components.values() if c.model == "rotor"]
     inflows = [c for c in spec.components.values() if c.model == "inflow"]

@@ -1,5 +1,5 @@
 """Isolated-rotor (wind-tunnel) trim: collective and cyclic for a target thrust and zero
-first-harmonic flapping, or zero hub moments (DESIGN.md section 7, the first step of the
+first-harmonic flapping, or zero hub moments (docs/design.md, section 7, the first step of the
 aircraft trim of Li & Chen 2010 section 3.1).
 
 The system is a rotor with its inflow and a hub whose motion is prescribed (the fuselage FMU in

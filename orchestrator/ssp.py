@@ -1,4 +1,4 @@
-"""SSP export of a system description (DESIGN.md section 9): the coupled system as an SSP 1.0
+"""SSP export of a system description (docs/design.md, section 9): the coupled system as an SSP 1.0
 package for FMI tools that read System Structure and Parameterization files.
 
 Standard: Modelica Association, "System Structure and Parameterization", version 1.0 (2019): a

@@ -1,5 +1,5 @@
 """Periodic trim by Newton-Broyden iteration on rev-averaged co-simulation outputs
-(Li & Chen 2010, section 3.1; DESIGN.md section 7).
+(Li & Chen 2010, section 3.1; docs/design.md, section 7).
 
 The unknowns are unconnected inputs of the components (controls such as ``rotor.theta0``);
 the residuals are targets on outputs measured over the last of ``revolutions`` revolutions:

@@ -1,5 +1,5 @@
 """Blade definition files (TOML + CSV): the shipped UH-60A blade loads, and wrong input gives an
-error that names the key or the column (issue 3, item 4)."""
+error that names the key or the column."""
 from __future__ import annotations
 
 import math

@@ -1,6 +1,6 @@
 """Fuselage component contract and bad input (fmus/fuselage/model.py, definition.py).
 
-Reference: the component contract of DESIGN.md section 3 / fmus/common/component.py and issue 2's list of
+Reference: the component contract of docs/design.md, section 3 / fmus/common/component.py and the list of
 bad inputs (unknown parameter, out-of-range value, NaN input, missing file): each must raise an error that
 names the parameter or key, the value and what is allowed. These are exact (string and equality) checks.
 """

@@ -1,6 +1,6 @@
 """Free-mode hub kinematics of the fuselage component against finite differences of its own trajectory.
 
-Reference: the definitions of DESIGN.md section 4/5 for the hub outputs in frame S: ``hub.a`` is the
+Reference: the definitions of docs/design.md, section 4/5 for the hub outputs in frame S: ``hub.a`` is the
 inertial acceleration of the hub centre, d/dt of its NED velocity C_nb (v + omega x r_hub), and
 ``hub.alpha`` the angular acceleration d(omega)/dt, both resolved in S. A central difference over
 +-h = 1 ms of the integrated motion (RK4 sub-steps of 0.25 ms, error ~1e-12) approximates them with

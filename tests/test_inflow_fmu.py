@@ -1,4 +1,4 @@
-"""The inflow FMU against the in-process inflow model through the master (issue 5).
+"""The inflow FMU against the in-process inflow model through the master.
 
 Reference: ``InflowModel`` in-process, driven by the same known blade loads, azimuths and hub
 velocity (``RotatingLoads``). The FMU runs the same code on the same float64 inputs, so the

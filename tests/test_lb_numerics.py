@@ -220,7 +220,7 @@ def test_initialize_is_the_steady_state_also_past_the_onset():
     on the S809), decaying over Tv. Setting it to the steady source fixes this test to round-off, but
     changes the start-from-rest transient of the rotor co-simulation test, whose 1-deg hub-force error at
     the first sample then rises from 4.3 % to 5.7 % of the peak-to-peak (limit 5 %); left for a session
-    that can re-examine that test's start (issue 4, session 3)."""
+    that can re-examine that test's start."""
     from tests.test_lb_s809 import s809_airfoil
     s809 = s809_airfoil()
     alphas = np.radians(np.array([-20.0, -12.0, -4.0, 0.0, 6.0, 10.0, 12.5, 14.0, 16.0, 20.0, 30.0]))

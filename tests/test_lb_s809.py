@@ -143,7 +143,7 @@ def test_s809_moment_stall_angle(path):
 # With the Leishman-Beddoes (1989) onset and UNIFI's CN1 = 0.84 (critical angle ~8 deg) a vortex is shed near
 # 8.5 deg on every loop that passes it; on the slow loops the trailing-edge separation of this airfoil makes
 # C_v = C_N^C (1 - K_N) large there, and the vortex's travelling centre of pressure dips cm by ~0.04 at
-# 10-11 deg, where the measured moment is flat until ~17 deg. Investigated (issue 4, sessions 1-3):
+# 10-11 deg, where the measured moment is flat until ~17 deg. Investigated:
 # - the UNIFI code these constants were calibrated with (Python/BL.py v2.6, re-stated as a scalar loop; it
 #   reproduces their committed Python/Output/Results.dat, 14+10 k=0.077, to 4 digits) breaks at 10.9 and
 #   10.7 deg on the two slow loops, also with their smoothed polar and their fitted f and x_cp: the early break

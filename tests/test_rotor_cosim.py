@@ -1,5 +1,5 @@
 """Three-FMU co-simulation of the isolated UH-60A rotor (fuselage prescribed, rotor, inflow)
-against the in-process tightly coupled result (issue 6).
+against the in-process tightly coupled result.
 
 Reference: the same system in-process at a 0.25 deg communication step (the limit of the
 coupling error). The coupling scheme holds each component's inputs over a step (zero-order hold,

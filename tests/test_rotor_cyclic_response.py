@@ -1,5 +1,5 @@
 """Flapping response of the elastic UH-60A blade to 1 deg of lateral cyclic in hover: the modal
-basis against the physical basis (issue 6; the reviewer's check of the modal reduction).
+basis against the physical basis (the check of the modal reduction).
 
 Reference: the same rotor integrated in the physical basis (every finite-element dof). The modal
 basis keeps 8 rotating modes plus the physical axial dofs (a flapping blade must shorten; frozen

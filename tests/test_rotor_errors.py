@@ -1,4 +1,4 @@
-"""Bad input to the rotor: clear errors, no crash, no half-written results (issue 6).
+"""Bad input to the rotor: clear errors, no crash, no half-written results.
 
 Each case names the parameter, input or column, the value and what is allowed; through the FMU
 the host survives with an error status; through the CLI the exit code is non-zero with a

@@ -1,5 +1,5 @@
 """Hover, rigid-blade limit, uniform inflow: rotor thrust and power against blade-element
-momentum theory for the same blade (issue 6).
+momentum theory for the same blade.
 
 Reference: ``tests/reference_bemt.py`` (independent of fmus/rotor): blade-element theory with
 uniform momentum inflow, the UH-60A chord and twist from the shipped blade CSV, the shipped GenHel

@@ -1,4 +1,4 @@
-"""Rotor + Peters-He inflow against the NASA Langley laser-velocimeter inflow maps (issue 6).
+"""Rotor + Peters-He inflow against the NASA Langley laser-velocimeter inflow maps.
 
 Reference: Elliott, Althoff & Sailey (1988), "Inflow measurements made with a laser velocimeter on
 a helicopter model in forward flight", NASA TM-100541 (Vol. 1, mu = 0.15) and TM-100542 (Vol. 2,
@@ -29,7 +29,7 @@ speed and the speed of sound scaled by 200/221.27: advance ratio, tip Mach numbe
 inflow ratio are unchanged (rigid blades: no structural time scale; L-B and Peters-He are written
 in non-dimensional time). Gravity is left out (rigid blades: only a steady weight in hub.F).
 
-Hub motion (DESIGN.md section 4: frame S x aft, y starboard, z up the shaft): the hub moves forward
+Hub motion (docs/design.md, section 4: frame S x aft, y starboard, z up the shaft): the hub moves forward
 through the air at the tunnel speed V with the shaft tilted forward by -alpha_s (source sign:
 negative = tilted forward), so ``hub.v = (-V cos alpha_s, 0, -V sin alpha_s)``: z is positive for a
 forward tilt, i.e. the free stream flows down through the disk (lambda_f = mu tan(-alpha_s) > 0, as
@@ -162,7 +162,7 @@ def build_system(case: LdvCase, stations: int = STATIONS, harmonic: int = HARMON
     v = hub_velocity(case.speed * SIMILARITY, case.shaft_deg)
     hub = {f"hub.v[{i + 1}]": float(v[i]) for i in range(3)}
     t0, t1c, t1s = (math.radians(x) for x in case.controls_deg)
-    # initial guess: the measured controls turned to DESIGN.md section 4 (theta1s < 0 in forward
+    # initial guess: the measured controls turned to docs/design.md, section 4 (theta1s < 0 in forward
     # flight); the trim replaces them
     controls = {"theta0": t0, "theta1c": -t1c, "theta1s": -t1s}
     connections = [("rotor.Ln[*,*]", "inflow.Ln[*,*]"), ("rotor.psi[*]", "inflow.psi[*]"),

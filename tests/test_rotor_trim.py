@@ -1,4 +1,4 @@
-"""Isolated-rotor trim: the periodic state it reaches (issue 6).
+"""Isolated-rotor trim: the periodic state it reaches.
 
 Reference: the targets themselves. The UH-60A rotor (rigid blades, quasi-steady tables) with
 Pitt-Peters inflow at 44 m/s (mu = 0.2), shaft 8 deg forward, is trimmed to CT = 0.0065 with zero
@@ -49,7 +49,7 @@ def test_trimmed_rotor_is_periodic_and_on_target():
 
 @pytest.mark.parametrize("aerodynamics", ["unsteady", "quasi-steady"])
 def test_elastic_rotor_at_fixed_controls_becomes_periodic(aerodynamics):
-    """The periodicity floor of the elastic rotor (issue 6): an elastic UH-60A rotor (modal basis,
+    """The periodicity floor of the elastic rotor: an elastic UH-60A rotor (modal basis,
     Leishman-Beddoes airloads, Peters-He inflow) at mu = 0.37 and fixed trimmed controls, marched
     from rest, must become periodic.
 

@@ -1,5 +1,5 @@
 """Elastic blades in vacuum: the response to a small pitch pulse rings at the rotating natural
-frequencies of the blade (issue 6; the frequencies are issue 3's ``rotating_modes``).
+frequencies of the blade (the frequencies of ``rotating_modes``).
 
 Reference: the (K, M) rotating modes of the same blade model about the same steady deflection.
 The time integration is Newmark (gamma = 0.6, slightly dissipative) with the nonlinear operator evaluated on

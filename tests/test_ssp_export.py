@@ -1,4 +1,4 @@
-"""SSP export (DESIGN.md section 9): the coupled system written as an SSP 1.0 package.
+"""SSP export (docs/design.md, section 9): the coupled system written as an SSP 1.0 package.
 
 References: the SSP 1.0 XML schema (the copy fmpy ships, ``fmpy.ssp.ssd.read_ssd(validate=True)``); the
 system's own master (``orchestrator.master.Master``) for the connections and for the numbers: libcosim

@@ -1,4 +1,4 @@
-"""The component contract every helicosim model implements (DESIGN.md section 3).
+"""The component contract every helicosim model implements (docs/design.md, section 3).
 
 A model is a plain Python class, with no FMI import, that exposes:
 

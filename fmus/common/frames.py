@@ -1,4 +1,4 @@
-"""Frames, rotations and quaternions of DESIGN.md section 4.
+"""Frames, rotations and quaternions of docs/design.md, section 4.
 
 - Inertial: flat earth, NED. Body: x forward, y starboard, z down, Euler 3-2-1 (psi, theta, phi).
 - Shaft frame S: origin at the hub, z_S up the shaft, x_S aft, y_S starboard; the shaft is

@@ -33,9 +33,9 @@ and dynamic-pressure ratios ``eta`` (stabilator vs alpha; fin and tail rotor vs 
 freestream seen by a tail surface is ``sqrt(eta) (u, v - u sigma, w - u eps)``, to which the
 rotational velocity ``omega x r`` is added. GenHel applies its q-loss factor inconsistently to
 the components (not to v at the fin, to all three at the tail rotor); here it scales all three,
-which is what a dynamic-pressure ratio means. The *main-rotor* wake interference of GenHel (its
-EK tables against wake skew) is not modelled: it needs the main-rotor inflow, which is not an
-input of the fuselage component (DESIGN.md section 5).
+which is what a dynamic-pressure ratio means. The *main-rotor* wake on the fuselage and the
+stabilator (GenHel's EK tables against wake skew and flapping) is in ``rotor_wake.py``; it needs the
+main-rotor inputs of the fuselage component (docs/design.md, section 5).
 """
 from __future__ import annotations
 

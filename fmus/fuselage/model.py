@@ -1,6 +1,6 @@
 """The fuselage component: 6-DOF airframe with fuselage/empennage aerodynamics, tail rotor, gravity.
 
-Implements issue 2 item 4 and DESIGN.md sections 3-6 for the fuselage FMU:
+Implements the fuselage of docs/design.md, sections 3-7:
 
 - external loads on the airframe, body axes about the c.g.: main-rotor hub loads (inputs, frame
   S at the hub centre, moved with ``M_cg = C_bs M_S + r_hub x C_bs F_S``), fuselage aerodynamics,
@@ -8,10 +8,11 @@ Implements issue 2 item 4 and DESIGN.md sections 3-6 for the fuselage FMU:
   ``m C_bn (0, 0, g)``;
 - mode ``free``: the rigid-body equations of ``rigid_body.py`` integrated with RK4 sub-steps,
   the tail-rotor inflow state alongside; hub loads held over the communication step;
-- mode ``prescribed``: the steady flight condition of a trim (DESIGN.md section 7) is held:
+- mode ``prescribed``: the steady flight condition of a trim (docs/design.md, section 7) is held:
   true airspeed V, flight-path angle gamma, sideslip beta, turn rate psi_dot about the earth
   vertical (helical path: level flight, climb, steady coordinated turn), and the attitude
-  (pitch theta, roll phi), which are the fuselage's trim unknowns. The body velocity is
+  (pitch theta, roll phi) of the inputs ``attitude.pitch``, ``attitude.roll`` (their start values
+  are the parameters ``pitch``, ``roll``), which are the fuselage's trim unknowns. The body velocity is
   ``V (cos a cos b, sin b, sin a cos b)`` with the angle of attack ``a`` solving
   ``sin(gamma) = -(C_nb v)_z / V`` for the given attitude, and ``omega = psi_dot C_bn e_z``. The
   outputs ``residual.F``, ``residual.M`` are
@@ -22,6 +23,12 @@ Implements issue 2 item 4 and DESIGN.md sections 3-6 for the fuselage FMU:
   in body axes at the c.g.; they vanish when the aircraft is trimmed. Position and heading
   follow the helix in closed form. In ``free`` mode the same outputs equal ``m dv/dt`` and
   ``I domega/dt``, the unbalanced loads.
+
+Main-rotor wake and stabilator (``rotor_wake.py``, GenHel): the inputs ``main_rotor.v0`` (mean
+induced velocity) and ``main_rotor.beta1c`` give the wake velocities at the fuselage and the
+stabilator; with ``stabilator_schedule = "genhel"`` the incidence follows GenHel's schedule of the
+collective (input ``main_rotor.theta0``), the equivalent airspeed and the pitch rate, else it is the
+parameter ``stabilator_incidence``. ``gross_mass`` and ``gross_cg`` replace the definition's loading.
 
 Hub kinematics for the rotor and inflow (frame S: ``fmus.common.frames.dcm_shaft_from_body``):
 velocity of the hub centre relative to the air, angular velocity, inertial linear acceleration

@@ -1,6 +1,6 @@
 """The inflow component: Peters-He dynamic wake, Pitt-Peters or uniform momentum inflow.
 
-Implements the inflow row of DESIGN.md section 5 on the contract of ``fmus/common/component.py``.
+Implements the inflow row of docs/design.md, section 5 on the contract of ``fmus/common/component.py``.
 Inputs: section normal airloads ``Ln[b,k]`` (N/m, positive up along z_S), blade azimuths
 ``psi[b]`` (rad, from x_S towards y_S), hub velocity relative to the air ``hub.v[1..3]`` (m/s,
 shaft frame S: x aft, y starboard, z up the shaft). Outputs: induced velocity ``lambda_i[b,k]``
@@ -59,7 +59,7 @@ MU_DIRECTION_MIN = 1.0e-6
 def default_station_radii(stations: int, rotor_radius: float, root_fraction: float = DEFAULT_ROOT_FRACTION) -> np.ndarray:
     """The rotor's default stations (``fmus.common.main_rotor.default_station_radii``: area centres
     of equal-area annuli from the root cut-out to the tip), so that a rotor and an inflow built
-    with defaults share their stations (DESIGN.md section 5)."""
+    with defaults share their stations (docs/design.md, section 5)."""
     return common_station_radii(root_fraction * rotor_radius, rotor_radius, stations)
 
 
