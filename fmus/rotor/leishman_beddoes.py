@@ -146,7 +146,9 @@ from typing import Sequence
 
 import numpy as np
 
+from ..common.compiled import COMPILED, FALLBACK_REASON
 from ..common.interpolation import Table2D
+from . import lb_kernel
 from .airfoil_tables import AirfoilTable
 from .lb_parameters import LBParameters
 
@@ -237,11 +239,20 @@ def _foh(state, u0, u1, ratio):
     return (1.0 - one_minus_e) * state + one_minus_e * u0 + (u1 - u0) * ramp
 
 
+class _KernelConstants(tuple):
+    """The packed per-station constants and tables of the kernel (``lb_kernel.pack_constants``): never
+    written after construction, so a deep copy of the model shares them."""
+
+    def __deepcopy__(self, memo):
+        return self
+
+
 class LeishmanBeddoes:
     """Vectorised 12-state Leishman-Beddoes model over an array of stations (see module docstring)."""
 
     def __init__(self, airfoils: LBAirfoil | Sequence[LBAirfoil], shape, airfoil_index=None,
-                 shed_wake: bool = True, separation_point: str | None = None, min_speed: float = 1.0):
+                 shed_wake: bool = True, separation_point: str | None = None, min_speed: float = 1.0,
+                 compiled: bool | None = None):
         self.airfoils = [airfoils] if isinstance(airfoils, LBAirfoil) else list(airfoils)
         if not self.airfoils or not all(isinstance(a, LBAirfoil) for a in self.airfoils):
             raise ValueError("LeishmanBeddoes: airfoils must be an LBAirfoil or a non-empty list of them")
@@ -286,6 +297,15 @@ class LeishmanBeddoes:
         self._cd0_given = ~np.isnan(self._base["Cd0"])
         self.x = np.zeros((N_STATES,) + self.shape)
         self._initialised = False
+        # compiled per-station kernel (lb_kernel) or this numpy code (the reference); default: the kernel
+        # when numba is available. compiled=True without numba runs the kernel as plain Python (slow; tests).
+        self.compiled = COMPILED if compiled is None else bool(compiled)
+        self.fallback_reason = "" if self.compiled else (FALLBACK_REASON or "reference numpy path requested")
+        self._size = int(np.prod(self.shape))
+        # state of the previous step and last diagnostics: dicts (reference) or packed rows (kernel)
+        self.prev = self._diag = self._prev = self._diag_rows = None
+        if self.compiled:
+            self._kernel_constants = _KernelConstants(lb_kernel.pack_constants(self))
 
     # ------------------------------------------------------------------ per-station constants
     def _gather(self, per_airfoil):
@@ -351,6 +371,12 @@ class LeishmanBeddoes:
         constant inputs). Without it the rotor's torsion mode has no aerodynamic damping. Both rate
         terms fade out with the L-B blend beyond ``alpha_cutout`` (reverse flow, deep stall).
         """
+        if self.compiled:
+            coef = np.empty((5, self._size))
+            status = lb_kernel.quasi_steady(self._flat(alpha), self._flat(mach), self._flat(0.0 if q is None else q),
+                                            *self._kernel_constants, coef)
+            self._raise_status(status, None)
+            return self._coefficients_from(coef)
         alpha, mach, q = self._inputs(alpha, mach, 0.0 if q is None else q)
         mach = np.clip(mach, 0.0, 0.95)
         p = self._params(np.clip(mach, 0.01, 0.95))
@@ -458,7 +484,10 @@ class LeishmanBeddoes:
         self.prev = {"alpha": a_in, "q": q, "mach": mach, "speed": speed, "lag_in": x[8].copy(), "f_prime": f_prime,
                      "f_qs": f_qs, "alpha_f": alpha_f, "c_v": np.zeros(self.shape)}
         self._initialised = True
-        return self._outputs(alpha, a_in, q, mach, p, f_prime, f_qs, a34, cn_c, np.zeros(self.shape), look_t, look_0)
+        out = self._outputs(alpha, a_in, q, mach, p, f_prime, f_qs, a34, cn_c, np.zeros(self.shape), look_t, look_0)
+        if self.compiled:  # the kernel's state layout (initialize runs once: the reference code sets it up)
+            self._load_state(self.get_state())
+        return out
 
     # ------------------------------------------------------------------ step
     def step(self, alpha, q, mach, speed, chord, dt) -> LBCoefficients:
@@ -469,6 +498,8 @@ class LeishmanBeddoes:
         """
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ValueError(f"LeishmanBeddoes.step: dt = {dt!r}: must be a finite number > 0 s")
+        if self.compiled:
+            return self._step_kernel(alpha, q, mach, speed, chord, float(dt))
         alpha, q, mach, speed, chord = self._inputs(alpha, q, mach, speed, chord)
         if not self._initialised:
             self.initialize(alpha, q, mach, speed, chord)
@@ -561,6 +592,73 @@ class LeishmanBeddoes:
         self.prev = {"alpha": a_in, "q": q, "mach": mach, "speed": speed, "lag_in": lag_in, "f_prime": f_prime,
                      "f_qs": f_qs, "alpha_f": alpha_f, "c_v": c_v}
         return self._outputs(alpha, a_in, q, m_mid, p, f_prime, f_qs, alpha_e, cn_c, cn_i, look_t, look_0)
+
+    # ------------------------------------------------------------------ compiled path
+    def _flat(self, a) -> np.ndarray:
+        """An input as a contiguous 1-D float array for the kernel: all stations, or (broadcast over the
+        leading axes) the trailing ones, which the kernel repeats with period its size."""
+        arr = np.asarray(a, dtype=float)
+        if arr.shape == self.shape:
+            return arr.reshape(-1) if arr.flags.c_contiguous else np.ascontiguousarray(arr).reshape(-1)
+        trailing = arr.shape
+        while trailing and trailing[0] == 1:
+            trailing = trailing[1:]
+        if trailing == self.shape[len(self.shape) - len(trailing):]:
+            return np.ascontiguousarray(arr).reshape(-1)
+        return np.ascontiguousarray(np.broadcast_to(arr, self.shape)).reshape(-1)
+
+    def _raise_status(self, status: int, chord) -> None:
+        if status == lb_kernel.NON_FINITE_INPUT:
+            raise ValueError("LeishmanBeddoes: inputs must be finite")
+        if status == lb_kernel.NON_POSITIVE_CHORD:
+            raise ValueError(f"LeishmanBeddoes: chord must be > 0 m, got min {np.min(chord):g}")
+        if status != lb_kernel.OK:
+            raise RuntimeError(f"LeishmanBeddoes: kernel status {status}")
+
+    def _coefficients_from(self, coef) -> LBCoefficients:
+        return LBCoefficients(*(coef[i].reshape(self.shape) for i in range(5)))
+
+    def _step_kernel(self, alpha, q, mach, speed, chord, dt) -> LBCoefficients:
+        ins = [self._flat(v) for v in (alpha, q, mach, speed, chord)]
+        if not self._initialised:
+            self.initialize(alpha, q, mach, speed, chord)
+        n = self._size
+        coef = np.empty((5, n))  # fresh each step: coefficients handed out earlier stay as they were
+        diag = np.empty((len(lb_kernel.DIAG_NAMES), n))
+        status = lb_kernel.lb_step(*ins, dt, self.shed_wake, self.min_speed, *self._kernel_constants,
+                                   self.x.reshape(N_STATES, n), self.tau_v.reshape(n), self.vortex_on.reshape(n),
+                                   self._prev.reshape(len(lb_kernel.PREV_NAMES), n), coef, diag)
+        self._raise_status(status, ins[4])
+        self._coeffs = self._coefficients_from(coef)
+        self._diag_rows = diag
+        return self._coeffs
+
+    def _diagnostics_view(self) -> dict[str, np.ndarray]:
+        if self._diag is not None:
+            return self._diag
+        rows = self._diag_rows.reshape((len(lb_kernel.DIAG_NAMES),) + self.shape)
+        out = {k: rows[i] for i, k in enumerate(lb_kernel.DIAG_NAMES)}
+        out["vortex_on"] = out["vortex_on"] > 0.5
+        return out
+
+    def _prev_view(self) -> dict[str, np.ndarray]:
+        if self.prev is not None:
+            return self.prev
+        return {k: self._prev[i] for i, k in enumerate(lb_kernel.PREV_NAMES)}
+
+    def _load_state(self, state) -> None:
+        """Kernel layout from a state dict (contiguous arrays the kernel updates in place)."""
+        self.tau_v = np.array(np.broadcast_to(np.asarray(state["tau_v"], dtype=float), self.shape))
+        self.vortex_on = np.array(np.broadcast_to(np.asarray(state["vortex_on"], dtype=bool), self.shape))
+        self._prev = np.stack([np.broadcast_to(np.asarray(state[f"prev_{k}"], dtype=float), self.shape)
+                               for k in lb_kernel.PREV_NAMES])
+        self.prev = None
+        c = np.asarray(state["coefficients"], dtype=float)
+        self._coeffs = LBCoefficients(*[c[i].copy() for i in range(5)])
+        d = state["diagnostics"]
+        self._diag_rows = np.stack([np.broadcast_to(np.asarray(d[k], dtype=float), self.shape)
+                                    for k in lb_kernel.DIAG_NAMES]).reshape(len(lb_kernel.DIAG_NAMES), -1)
+        self._diag = None
 
     def _lag_input(self, p, a_in, cn_p):
         """Input of state 8: the potential normal force C_N^P (L-B), or with the lagged-angle onset the
@@ -656,7 +754,7 @@ class LeishmanBeddoes:
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Copies of intermediate quantities of the last step: alpha_e [rad], cn_c, cn_i, cn_prime, f_bl (f''),
         f_prime (f'), cn_vortex, tau_v [semichords], vortex_on."""
-        return {k: np.array(v) for k, v in self._diag.items()}
+        return {k: np.array(v) for k, v in self._diagnostics_view().items()}
 
     # ------------------------------------------------------------------ state copies
     def get_state(self) -> dict[str, np.ndarray]:
@@ -665,10 +763,10 @@ class LeishmanBeddoes:
         if not self._initialised:
             raise RuntimeError("LeishmanBeddoes: no state before initialize()")
         out = {"x": self.x.copy(), "tau_v": self.tau_v.copy(), "vortex_on": self.vortex_on.copy()}
-        out.update({f"prev_{k}": np.array(v) for k, v in self.prev.items()})
+        out.update({f"prev_{k}": np.array(v) for k, v in self._prev_view().items()})
         c = self._coeffs
         out["coefficients"] = np.stack([c.cn, c.cc, c.cm, c.cl, c.cd])
-        out["diagnostics"] = {k: np.array(v) for k, v in self._diag.items()}
+        out["diagnostics"] = {k: np.array(v) for k, v in self._diagnostics_view().items()}
         return out
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
@@ -677,10 +775,13 @@ class LeishmanBeddoes:
         if x.shape != self.x.shape:
             raise ValueError(f"LeishmanBeddoes.set_state: x has shape {x.shape}, expected {self.x.shape}")
         self.x = x.copy()
+        self._initialised = True
+        if self.compiled:
+            self._load_state(state)
+            return
         self.tau_v = np.array(state["tau_v"], dtype=float)
         self.vortex_on = np.array(state["vortex_on"], dtype=bool)
         self.prev = {k[5:]: np.array(v) for k, v in state.items() if k.startswith("prev_")}
         c = np.array(state["coefficients"])
         self._coeffs = LBCoefficients(*[c[i].copy() for i in range(5)])
         self._diag = {k: np.array(v) for k, v in state["diagnostics"].items()}
-        self._initialised = True

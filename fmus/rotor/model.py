@@ -45,7 +45,7 @@ from .inertial_loads import HubKinematics
 from .lb_parameters import load_parameters
 from .leishman_beddoes import LBAirfoil, LeishmanBeddoes
 from .modes import steady_deflection
-from .section_flow import airloads, chord_axis_total, section_flow
+from .section_flow import section_airloads, section_flow
 
 DEFAULT_DEFINITION = "uh60a/uh60a.toml"
 AERODYNAMICS = ("unsteady", "quasi-steady")
@@ -323,8 +323,10 @@ class RotorModel(ComponentModel):
         self._tip = (kin.position[0, -1].copy(), float(kin.elastic_twist[0, -1]))
         kin = type(kin)(**{k: (getattr(kin, k)[:, :-1] if getattr(kin, k) is not None else None)
                            for k in kin.__dataclass_fields__})
+        # compiled section flow, L-B update and airloads (one call each) when the L-B model is compiled
+        compiled = self.lb.compiled
         flow = section_flow(kin.velocity_absolute, kin.T_dr, self.lambda_i, kin.pitch_rate, self.chord,
-                            self.speed_of_sound)
+                            self.speed_of_sound, compiled=compiled)
         if self.aerodynamics == "quasi-steady":
             c = self.lb.quasi_steady(flow.alpha, flow.mach, flow.pitch_rate)
         elif dt is None:
@@ -332,10 +334,8 @@ class RotorModel(ComponentModel):
             c = self.lb.coefficients()
         else:
             c = self.lb.step(flow.alpha, flow.pitch_rate, flow.mach, flow.speed, self.chord[None, :], dt)
-        cn, cc = chord_axis_total(c.cl, c.cd, flow.alpha)
-        cn = cn * self.load_fraction[None, :]
-        cc = np.where(self.load_fraction[None, :] > 0, cc, cc * 0.0)
-        force, moment = airloads(flow, cn, cc, c.cm * self.load_fraction[None, :], self.chord, self.air_density)
+        force, moment = section_airloads(flow, c.cl, c.cd, c.cm, self.chord, self.load_fraction, self.air_density,
+                                         compiled=compiled)
         self._airloads = SectionAirloads(self.station_r, force, moment, "deformed", self.width)
         self._kin, self._flow, self._coeff = kin, flow, c
 

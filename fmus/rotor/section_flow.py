@@ -23,12 +23,20 @@ Airloads per unit span from the section coefficients (``airloads``): normal forc
 drag is a negative chord force), pitching moment ``q_d c^2 c_m`` about +x_d (nose up), with
 ``q_d = rho V^2 / 2``. The aerodynamic centre is taken at the elastic axis (the UH-60A elastic
 axis lies near the quarter chord: Davis ea -131.8 mm from the leading edge, 0.25 c; SOURCES.md).
+
+``section_flow`` and ``section_airloads`` run a compiled loop over the stations (numba, through
+``fmus.common.compiled``) when it is available and ``compiled`` is not False; the numpy functions
+(``section_flow_reference``, ``airloads``, ``chord_axis_total``) are the reference the kernels are
+tested against, and the path taken without numba.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..common.compiled import COMPILED, jit
 
 
 @dataclass(frozen=True)
@@ -43,8 +51,41 @@ class SectionFlow:
 
 def section_flow(velocity_absolute_r: np.ndarray, T_dr: np.ndarray, induced_down: np.ndarray,
                  pitch_rate: np.ndarray, chord: np.ndarray, speed_of_sound: float,
-                 min_speed: float = 1.0) -> SectionFlow:
-    """Eqs. (25)-(28) at every station.
+                 min_speed: float = 1.0, compiled: bool | None = None) -> SectionFlow:
+    """Eqs. (25)-(28) at every station (arguments as ``section_flow_reference``); compiled loop when
+    ``compiled`` (default: when numba is available)."""
+    if not (COMPILED if compiled is None else compiled):
+        return section_flow_reference(velocity_absolute_r, T_dr, induced_down, pitch_rate, chord, speed_of_sound,
+                                      min_speed)
+    shape = np.shape(induced_down)
+    out = np.empty((5,) + shape)
+    v_d = np.empty(shape + (3,))
+    _section_flow_kernel(velocity_absolute_r, T_dr, np.asarray(induced_down, dtype=float),
+                         np.asarray(pitch_rate, dtype=float), np.asarray(chord, dtype=float),
+                         float(speed_of_sound), float(min_speed), out, v_d)
+    return SectionFlow(out[0], out[1], out[2], out[3], out[4], v_d)
+
+
+@jit
+def _section_flow_kernel(v_abs, T_dr, induced, pitch_rate, chord, speed_of_sound, min_speed, out, v_d):
+    """Rows of out: alpha, q, speed, mach, yaw (B, K); v_d (B, K, 3); the loop of section_flow_reference."""
+    for b in range(induced.shape[0]):
+        for k in range(induced.shape[1]):
+            v0, v1, v2 = v_abs[b, k, 0], v_abs[b, k, 1], v_abs[b, k, 2] + induced[b, k]
+            for i in range(3):
+                v_d[b, k, i] = T_dr[b, k, i, 0] * v0 + T_dr[b, k, i, 1] * v1 + T_dr[b, k, i, 2] * v2
+            speed = max(math.hypot(v_d[b, k, 1], v_d[b, k, 2]), min_speed)
+            out[0, b, k] = math.atan2(-v_d[b, k, 2], v_d[b, k, 1])
+            out[1, b, k] = chord[k] * pitch_rate[b, k] / speed
+            out[2, b, k] = speed
+            out[3, b, k] = speed / speed_of_sound
+            out[4, b, k] = math.atan2(abs(v_d[b, k, 0]), speed)
+
+
+def section_flow_reference(velocity_absolute_r: np.ndarray, T_dr: np.ndarray, induced_down: np.ndarray,
+                           pitch_rate: np.ndarray, chord: np.ndarray, speed_of_sound: float,
+                           min_speed: float = 1.0) -> SectionFlow:
+    """Eqs. (25)-(28) at every station (numpy reference).
 
     velocity_absolute_r (B, K, 3): absolute velocity of the elastic-axis points, rotating-frame
     components (m/s); T_dr (B, K, 3, 3): rows are e_d in rotating components; induced_down
@@ -74,3 +115,43 @@ def chord_axis_total(cl, cd, alpha) -> tuple[np.ndarray, np.ndarray]:
     force including the viscous drag: c_n = c_l cos a + c_d sin a, c_c = c_l sin a - c_d cos a."""
     ca, sa = np.cos(alpha), np.sin(alpha)
     return cl * ca + cd * sa, cl * sa - cd * ca
+
+
+def section_airloads(flow: SectionFlow, cl, cd, cm, chord: np.ndarray, load_fraction: np.ndarray, density: float,
+                     compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Force and moment per unit span (B, K, 3) from the section lift, drag and moment coefficients: the
+    total normal and chord coefficients (``chord_axis_total``) scaled by the fraction of each strip inside
+    the tip-loss radius (``load_fraction`` (K,); a strip outside it carries no chord force either), then
+    ``airloads``. Compiled loop when ``compiled`` (default: when numba is available)."""
+    if not (COMPILED if compiled is None else compiled):
+        cn, cc = chord_axis_total(cl, cd, flow.alpha)
+        cn = cn * load_fraction[None, :]
+        cc = np.where(load_fraction[None, :] > 0, cc, cc * 0.0)
+        return airloads(flow, cn, cc, cm * load_fraction[None, :], chord, density)
+    shape = np.shape(flow.alpha)
+    force = np.empty(shape + (3,))
+    moment = np.empty(shape + (3,))
+    _section_airloads_kernel(np.asarray(cl, dtype=float), np.asarray(cd, dtype=float), np.asarray(cm, dtype=float),
+                             flow.alpha, flow.speed, np.asarray(chord, dtype=float),
+                             np.asarray(load_fraction, dtype=float), float(density), force, moment)
+    return force, moment
+
+
+@jit
+def _section_airloads_kernel(cl, cd, cm, alpha, speed, chord, load_fraction, density, force, moment):
+    """The loop of the reference path of section_airloads."""
+    for b in range(alpha.shape[0]):
+        for k in range(alpha.shape[1]):
+            ca, sa = math.cos(alpha[b, k]), math.sin(alpha[b, k])
+            lf = load_fraction[k]
+            cn = (cl[b, k] * ca + cd[b, k] * sa) * lf
+            cc = cl[b, k] * sa - cd[b, k] * ca
+            if not lf > 0:
+                cc = cc * 0.0
+            qc = 0.5 * density * speed[b, k] ** 2 * chord[k]
+            force[b, k, 0] = 0.0
+            force[b, k, 1] = qc * cc
+            force[b, k, 2] = qc * cn
+            moment[b, k, 0] = qc * chord[k] * (cm[b, k] * lf)
+            moment[b, k, 1] = 0.0
+            moment[b, k, 2] = 0.0
