@@ -1,6 +1,12 @@
-"""Station-steps per second of the Leishman-Beddoes model: 4 blades x 20 stations (SC1095 inboard and
-outboard, SC1094R8 mid-span, one vectorised object), one rotor revolution at 2-degree azimuth steps,
-Omega = 27 rad/s, forward flight mu = 0.3 (UH-60A radius and chord). Prints one JSON object."""
+"""Per-step time of the Leishman-Beddoes model, numpy reference against the compiled kernel
+(fmus/rotor/lb_kernel.py), for 4 blades x 12 and x 20 stations (SC1095 inboard and outboard, SC1094R8
+mid-span, one vectorised object), one rotor revolution at 2-degree azimuth steps, Omega = 27 rad/s,
+forward flight mu = 0.3 (UH-60A radius and chord), inputs precomputed. Also the rotor's whole
+aerodynamic update without the blade kinematics (section flow, L-B step, airloads, as
+RotorModel._aero_update calls them) on the same inputs.
+
+Each time is the minimum over ``repeats`` runs of the revolution (the machine is shared: the minimum is
+the least disturbed). Prints one JSON object."""
 from __future__ import annotations
 
 import json
@@ -9,46 +15,93 @@ import time
 
 import numpy as np
 
+from fmus.common.compiled import COMPILED, FALLBACK_REASON
 from fmus.common.config import data_dir
 from fmus.rotor.airfoil_tables import load_airfoil_table
 from fmus.rotor.lb_parameters import load_parameters
 from fmus.rotor.leishman_beddoes import LBAirfoil, LeishmanBeddoes
+from fmus.rotor.section_flow import section_airloads, section_flow
+
+OMEGA, RADIUS, CHORD, MU, SOUND = 27.0, 8.1778, 0.5273, 0.3, 340.3
 
 
-def main(revolutions: int = 3) -> dict:
-    folder = data_dir() / "airfoils"
-    airfoils = [LBAirfoil(load_parameters(folder / f"{s}.toml"), load_airfoil_table(folder / f"{s}.csv"))
-                for s in ("sc1095", "sc1094r8")]
-    blades, stations, omega, radius, chord, mu, sound = 4, 20, 27.0, 8.1778, 0.5273, 0.3, 340.3
+def rotor_inputs(blades: int, stations: int, steps: int):
     r = np.linspace(0.16, 0.98, stations)[None, :]
-    index = np.where((r >= 0.49) & (r <= 0.82), 1, 0).repeat(blades, axis=0)
-    model = LeishmanBeddoes(airfoils, (blades, stations), airfoil_index=index)
     dpsi = math.radians(2.0)
-    dt = dpsi / omega
     blade_psi = np.arange(blades)[:, None] * 2 * math.pi / blades
-
-    def inputs(n):
+    out = []
+    for n in range(steps + 1):
         psi = n * dpsi + blade_psi
-        ut = omega * radius * (r + mu * np.sin(psi))
-        up = omega * radius * (0.04 + 0.02 * r * np.cos(psi))
+        ut = OMEGA * RADIUS * (r + MU * np.sin(psi))
+        up = OMEGA * RADIUS * (0.04 + 0.02 * r * np.cos(psi))
         theta = np.radians(12.0 - 8.0 * r - 7.0 * np.sin(psi))
         alpha = theta - np.arctan2(up, ut)
         speed = np.hypot(ut, up)
-        q = np.radians(-7.0) * omega * np.cos(psi) * chord / np.maximum(speed, 1.0)
-        return alpha, q, speed / sound, speed
+        q = np.radians(-7.0) * OMEGA * np.cos(psi) * CHORD / np.maximum(speed, 1.0)
+        # the same section as a velocity in the rotating frame and a pitched triad, for the flow kernel
+        v_abs = np.stack([np.zeros_like(ut), -ut, -up], axis=-1)
+        c, s = np.cos(theta), np.sin(theta)
+        triad = np.zeros(alpha.shape + (3, 3))
+        triad[..., 0, 0] = 1.0
+        triad[..., 1, 1], triad[..., 1, 2] = -c, s
+        triad[..., 2, 1], triad[..., 2, 2] = -s, -c
+        out.append((alpha, q, speed / SOUND, speed, v_abs, triad, np.radians(-7.0) * OMEGA * np.cos(psi)))
+    return r, out
 
-    a, q, m, v = inputs(0)
-    model.initialize(a, q, m, v, chord)
-    steps = int(round(2 * math.pi / dpsi)) * revolutions
-    prepared = [inputs(n) for n in range(1, steps + 1)]
-    t0 = time.perf_counter()
-    for a, q, m, v in prepared:
-        model.step(a, q, m, v, chord, dt)
-    elapsed = time.perf_counter() - t0
-    return {"benchmark": "leishman_beddoes", "blades": blades, "stations": stations, "steps": steps,
-            "azimuth_step_deg": 2.0, "omega_rad_s": omega, "seconds": round(elapsed, 4),
-            "seconds_per_step": round(elapsed / steps, 7),
-            "station_steps_per_second": round(blades * stations * steps / elapsed)}
+
+def case(blades: int, stations: int, repeats: int) -> dict:
+    folder = data_dir() / "airfoils"
+    airfoils = [LBAirfoil(load_parameters(folder / f"{s}.toml"), load_airfoil_table(folder / f"{s}.csv"))
+                for s in ("sc1095", "sc1094r8")]
+    steps = 180
+    r, prepared = rotor_inputs(blades, stations, steps)
+    index = np.where((r >= 0.49) & (r <= 0.82), 1, 0).repeat(blades, axis=0)
+    dt = math.radians(2.0) / OMEGA
+    chord = np.full(stations, CHORD)
+    fraction = np.ones(stations)
+    lambda_i = np.full((blades, stations), 6.0)
+    result = {"blades": blades, "stations": stations, "steps": steps}
+    for label, compiled in (("reference", False), ("kernel", True)):
+        if compiled and not COMPILED:
+            result[f"{label}_us_per_step"] = None
+            continue
+        model = LeishmanBeddoes(airfoils, (blades, stations), airfoil_index=index, compiled=compiled)
+        a, q, m, v = prepared[0][:4]
+        model.initialize(a, q, m, v, CHORD)
+        model.step(a, q, m, v, CHORD, dt)  # compile (or load the cache) outside the timing
+        saved = model.get_state()
+        best = math.inf
+        for _ in range(repeats):
+            model.set_state(saved)
+            t0 = time.perf_counter()
+            for a, q, m, v, *_ in prepared[1:]:
+                model.step(a, q, m, v, CHORD, dt)
+            best = min(best, time.perf_counter() - t0)
+        result[f"{label}_us_per_step"] = round(best / steps * 1e6, 2)
+        # the rotor's aerodynamic update: section flow, L-B step, airloads
+        best = math.inf
+        for _ in range(repeats):
+            model.set_state(saved)
+            t0 = time.perf_counter()
+            for *_, v_abs, triad, rate in prepared[1:]:
+                flow = section_flow(v_abs, triad, lambda_i, rate, chord, SOUND, compiled=compiled)
+                c = model.step(flow.alpha, flow.pitch_rate, flow.mach, flow.speed, chord[None, :], dt)
+                section_airloads(flow, c.cl, c.cd, c.cm, chord, fraction, 1.225, compiled=compiled)
+            best = min(best, time.perf_counter() - t0)
+        result[f"{label}_aero_update_us_per_step"] = round(best / steps * 1e6, 2)
+    if result["kernel_us_per_step"]:
+        result["speed_up"] = round(result["reference_us_per_step"] / result["kernel_us_per_step"], 1)
+        result["aero_update_speed_up"] = round(result["reference_aero_update_us_per_step"]
+                                               / result["kernel_aero_update_us_per_step"], 1)
+        result["kernel_ns_per_station_step"] = round(result["kernel_us_per_step"] * 1e3 / (blades * stations), 1)
+    return result
+
+
+def main(repeats: int = 5) -> dict:
+    return {"benchmark": "leishman_beddoes", "azimuth_step_deg": 2.0, "omega_rad_s": OMEGA, "repeats": repeats,
+            "timing": "minimum over the repeats of one revolution, per step",
+            "compiled_available": COMPILED, "fallback_reason": FALLBACK_REASON,
+            "cases": [case(4, 12, repeats), case(4, 20, repeats)]}
 
 
 if __name__ == "__main__":

@@ -111,7 +111,7 @@ def pack_constants(model) -> tuple:
 
 
 # ---------------------------------------------------------------------------------------------- helpers
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _params(n, mach, par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p):
     """Constants of station n at this Mach into ``p`` (the reference's ``_params``; the [by_mach] keys
     as ``np.interp``, sharing one search of the Mach axis)."""
@@ -125,94 +125,95 @@ def _params(n, mach, par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p):
     nm = bm_counts[a, 0]
     if nm == 0:
         return
-    xp = bm_axis[a]
-    if nm == 1 or mach <= xp[0]:
+    # full indices, no sub-array views (a view costs a reference count in compiled code)
+    if nm == 1 or mach <= bm_axis[a, 0]:
         j, exact = 0, True
-    elif mach >= xp[nm - 1]:
+    elif mach >= bm_axis[a, nm - 1]:
         j, exact = nm - 1, True
     else:
         lo, hi = 0, nm - 1
         while hi - lo > 1:  # xp[lo] <= mach < xp[hi]
             mid = (lo + hi) // 2
-            if xp[mid] <= mach:
+            if bm_axis[a, mid] <= mach:
                 lo = mid
             else:
                 hi = mid
-        j, exact = lo, mach == xp[lo]
+        j, exact = lo, mach == bm_axis[a, lo]
     for k in range(bm_counts[a, 1]):
-        fp = bm_vals[a, k]
         if exact:
-            p[bm_keys[a, k]] = fp[j]
+            p[bm_keys[a, k]] = bm_vals[a, k, j]
         else:
-            slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-            p[bm_keys[a, k]] = slope * (mach - xp[j]) + fp[j]
+            slope = (bm_vals[a, k, j + 1] - bm_vals[a, k, j]) / (bm_axis[a, j + 1] - bm_axis[a, j])
+            p[bm_keys[a, k]] = slope * (mach - bm_axis[a, j]) + bm_vals[a, k, j]
 
 
-@jit(inline="always")
-def _locate_alpha(x, axis, nx, bucket):
-    """Interval and fraction of angle x on the periodic axis[:nx] (period 2 pi), as Table2D: the last
-    breakpoint <= x (the wrap interval [axis[nx-1], axis[0] + 2 pi] last), found from the bucket of x
-    (``bucket[k]``: last breakpoint <= axis[0] + k 2 pi / N_BUCKETS) by a short scan."""
-    lo = axis[0]
-    x = lo + (x - lo) % _TWO_PI
+@jit(inline="always", error_model="numpy")
+def _locate_alpha(x, a, tab_alpha, tab_counts, tab_bucket):
+    """Interval and fraction of angle x on the periodic angle axis of airfoil a (period 2 pi), as Table2D:
+    the last breakpoint <= x (the wrap interval [axis[nx-1], axis[0] + 2 pi] last), found from the bucket
+    of x (``tab_bucket[a, k]``: last breakpoint <= axis[0] + k 2 pi / N_BUCKETS) by a short scan."""
+    nx = tab_counts[a, 0]
+    lo = tab_alpha[a, 0]
+    d = x - lo
+    x = lo + (d if 0.0 <= d < _TWO_PI else d % _TWO_PI)  # fmod is exact (and costly) for d in [0, 2 pi)
     top = lo + _TWO_PI
     if x >= top:
         i = nx - 1
     else:
         k = min(max(int((x - lo) * (N_BUCKETS / _TWO_PI)), 0), N_BUCKETS)
-        i = bucket[k]
-        while i > 0 and axis[i] > x:
+        i = tab_bucket[a, k]
+        while i > 0 and tab_alpha[a, i] > x:
             i -= 1
-        while i + 1 < nx and axis[i + 1] <= x:
+        while i + 1 < nx and tab_alpha[a, i + 1] <= x:
             i += 1
-    right = top if i == nx - 1 else axis[i + 1]
-    frac = (x - axis[i]) / (right - axis[i])
+    right = top if i == nx - 1 else tab_alpha[a, i + 1]
+    frac = (x - tab_alpha[a, i]) / (right - tab_alpha[a, i])
     i1 = (i + 1) % nx
     return i, i1, frac
 
 
-@jit(inline="always")
-def _locate_mach(m, axis, ny):
-    """Interval and fraction of m on the clamped axis[:ny], as Table2D."""
-    xc = min(max(m, axis[0]), axis[ny - 1])
-    a, b = 0, ny - 1
-    if xc >= axis[ny - 1]:
-        a = ny - 2
+@jit(inline="always", error_model="numpy")
+def _locate_mach(m, a, tab_mach, tab_counts):
+    """Interval and fraction of m on the clamped Mach axis of airfoil a, as Table2D."""
+    ny = tab_counts[a, 1]
+    xc = min(max(m, tab_mach[a, 0]), tab_mach[a, ny - 1])
+    lo, hi = 0, ny - 1
+    if xc >= tab_mach[a, ny - 1]:
+        lo = ny - 2
     else:
-        while b - a > 1:
-            mid = (a + b) // 2
-            if axis[mid] <= xc:
-                a = mid
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if tab_mach[a, mid] <= xc:
+                lo = mid
             else:
-                b = mid
-    frac = (xc - axis[a]) / (axis[a + 1] - axis[a])
-    return a, frac
+                hi = mid
+    frac = (xc - tab_mach[a, lo]) / (tab_mach[a, lo + 1] - tab_mach[a, lo])
+    return lo, frac
 
 
-@jit(inline="always")
-def _bilinear(v, i, i1, fx, j, fy, col):
-    return ((v[i, j, col] * (1 - fx) + v[i1, j, col] * fx) * (1 - fy)
-            + (v[i, j + 1, col] * (1 - fx) + v[i1, j + 1, col] * fx) * fy)
+@jit(inline="always", error_model="numpy")
+def _bilinear(v, a, i, i1, fx, j, fy, col):
+    return ((v[a, i, j, col] * (1 - fx) + v[a, i1, j, col] * fx) * (1 - fy)
+            + (v[a, i, j + 1, col] * (1 - fx) + v[a, i1, j + 1, col] * fx) * fy)
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _look(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, out):
     """cl, cd, cm, f_table, x_cp_table of airfoil a at alpha, and at the Mach interval (j, fy) of
     ``_locate_mach``, into out[:5]."""
-    i, i1, fx = _locate_alpha(alpha, tab_alpha[a], tab_counts[a, 0], tab_bucket[a])
-    v = tab_val[a]
+    i, i1, fx = _locate_alpha(alpha, a, tab_alpha, tab_counts, tab_bucket)
     for c in range(5):
-        out[c] = _bilinear(v, i, i1, fx, j, fy, c)
+        out[c] = _bilinear(tab_val, a, i, i1, fx, j, fy, c)
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _look_col(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, col):
     """Column col of the static table of airfoil a at alpha and the Mach interval (j, fy)."""
-    i, i1, fx = _locate_alpha(alpha, tab_alpha[a], tab_counts[a, 0], tab_bucket[a])
-    return _bilinear(tab_val[a], i, i1, fx, j, fy, col)
+    i, i1, fx = _locate_alpha(alpha, a, tab_alpha, tab_counts, tab_bucket)
+    return _bilinear(tab_val, a, i, i1, fx, j, fy, col)
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _foh(state, u0, u1, ratio):
     """Exact update of dx/dt = (u - x)/T over a step with u linear from u0 to u1; ratio = dt/T > 0."""
     one_minus_e = -math.expm1(-ratio)
@@ -220,7 +221,7 @@ def _foh(state, u0, u1, ratio):
     return (1.0 - one_minus_e) * state + one_minus_e * u0 + (u1 - u0) * ramp
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _fit_f(alpha, p, alpha1):
     """Beddoes exponential fit of the static separation point."""
     if alpha >= p[P_A0]:
@@ -233,7 +234,7 @@ def _fit_f(alpha, p, alpha1):
     return 0.04 + 0.66 * math.exp(min((a1 - x) / s2, 0.0))
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _stall_excess(p, onset_angle, cn_prime, q):
     """How far past the onset, as a normal force (> 0: stalled); the reference's ``_stall_excess``."""
     if onset_angle:
@@ -244,16 +245,16 @@ def _stall_excess(p, onset_angle, cn_prime, q):
     return abs(cn_prime) - (p[P_CN1] if cn_prime >= 0.0 else p[P_CN2])
 
 
-@jit(inline="always")
+@jit(inline="always", error_model="numpy")
 def _clip01(v):
     return min(max(v, 0.0), 1.0)
 
 
-@jit(inline="always")
-def _outputs(n, alpha, a_in, q, mach, p, fl, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
+@jit(inline="always", error_model="numpy")
+def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
              look_t, cd0_table, tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef, diag):
     """Coefficients and diagnostics of station n at the end of a step (the reference's ``_outputs``)."""
-    onset_angle = fl[F_ONSET_ANGLE] != 0
+    onset_angle = flags[n, F_ONSET_ANGLE] != 0
     f_bl = _clip01(x[9, n])
     sqrt_f = math.sqrt(f_bl)
     cn_f = cn_c * 0.25 * (1.0 + sqrt_f) ** 2
@@ -262,9 +263,9 @@ def _outputs(n, alpha, a_in, q, mach, p, fl, f_prime, f_qs, alpha_e, cn_c, cn_i,
     excess = _stall_excess(p, onset_angle, cn_prime, q)
     phi = max(p[P_DF] * excess + (f_prime - f_bl) if excess > 0.0 else 0.0, 0.0)
     cc = p[P_ETA] * cn_c * math.tan(alpha_e) * sqrt_f * max(f_bl, 1e-12) ** phi
-    if fl[F_TABLE_M] != 0:
-        a = fl[F_AIRFOIL]
-        j, fy = _locate_mach(mach, tab_mach[a], tab_counts[a, 1])
+    if flags[n, F_TABLE_M] != 0:
+        a = flags[n, F_AIRFOIL]
+        j, fy = _locate_mach(mach, a, tab_mach, tab_counts)
         x_cp = _look_col(a, x[10, n], j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, 4)
     else:
         f_m = max(f_bl, _clip01(x[10, n]))
@@ -274,10 +275,10 @@ def _outputs(n, alpha, a_in, q, mach, p, fl, f_prime, f_qs, alpha_e, cn_c, cn_i,
     xcp_v = p[P_XCPV] * (1.0 - math.cos(math.pi * min(tau_v[n] / p[P_TVL], 1.0)))
     cm = p[P_CM0] + x_cp * cn_f + cm_q_circ + cm_imp - xcp_v * x[11, n]
     ca, sa = math.cos(a_in), math.sin(a_in)
-    cd0 = p[P_CD0] if fl[F_CD0_GIVEN] != 0 else cd0_table
+    cd0 = p[P_CD0] if flags[n, F_CD0_GIVEN] != 0 else cd0_table
     cl = cn * ca + cc * sa
     cd = cd0 + cn * sa - cc * ca
-    if fl[F_TABLE_D] != 0:
+    if flags[n, F_TABLE_D] != 0:
         cn_sc = p[P_CNA] * (a_in - p[P_A0])
         sqrt_fs = math.sqrt(_clip01(f_qs))
         phi_s = max(p[P_DF] * _stall_excess(p, onset_angle, cn_sc, 0.0), 0.0)
@@ -311,7 +312,7 @@ def _outputs(n, alpha, a_in, q, mach, p, fl, f_prime, f_qs, alpha_e, cn_c, cn_i,
     diag[8, n] = 1.0 if vortex_on[n] else 0.0
 
 
-@jit
+@jit(error_model="numpy")
 def _all_finite(arr):
     for i in range(arr.size):
         if not math.isfinite(arr[i]):
@@ -319,7 +320,7 @@ def _all_finite(arr):
     return True
 
 
-@jit
+@jit(error_model="numpy")
 def _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in):
     if not (_all_finite(alpha_in) and _all_finite(q_in) and _all_finite(mach_in) and _all_finite(speed_in)
             and _all_finite(chord_in)):
@@ -331,7 +332,7 @@ def _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in):
 
 
 # ---------------------------------------------------------------------------------------------- step
-@jit
+@jit(error_model="numpy")
 def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_speed,
             par, flags, bm_axis, bm_vals, bm_keys, bm_counts, tab_alpha, tab_mach, tab_val, tab_counts,
             tab_bucket, x, tau_v, vortex_on, prev, coef, diag):
@@ -344,9 +345,8 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
     p = np.empty(N_PARAMS)
     look_t = np.empty(5)
     for n in range(n_st):
-        fl = flags[n]
-        a = fl[F_AIRFOIL]
-        onset_angle = fl[F_ONSET_ANGLE] != 0
+        a = flags[n, F_AIRFOIL]
+        onset_angle = flags[n, F_ONSET_ANGLE] != 0
         alpha = (alpha_in[n % alpha_in.size] + math.pi) % _TWO_PI - math.pi
         q = q_in[n % q_in.size]
         mach = min(max(mach_in[n % mach_in.size], 0.01), 0.95)
@@ -365,7 +365,7 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         t_i = chord * m_mid / v_mid
         ab = p[P_A1] * p[P_B1] + p[P_A2] * p[P_B2]
         m2b = m_mid * m_mid * beta
-        if fl[F_OPENFAST] != 0:
+        if flags[n, F_OPENFAST] != 0:
             cna = p[P_CNA]
             k_alpha = 1.0 / ((1.0 - m_mid) + 0.5 * cna * m2b * ab)
             k_q = 1.0 / ((1.0 - m_mid) + cna * m2b * ab)
@@ -414,8 +414,8 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         downstroke = (a_in - a0_in) * a_in < 0.0
         alpha1 = p[P_ALPHA1] - ((1.0 - x[9, n]) ** 0.25 * p[P_DALPHA1] if (above and downstroke) else 0.0)
         # static look-ups at the end-of-step Mach
-        j, fy = _locate_mach(mach, tab_mach[a], tab_counts[a, 1])
-        if fl[F_TABLE_F] != 0:
+        j, fy = _locate_mach(mach, a, tab_mach, tab_counts)
+        if flags[n, F_TABLE_F] != 0:
             f_prime = _look_col(a, alpha_f, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, 3)
             f_qs = _look_col(a, a_in, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, 3)
         else:
@@ -426,7 +426,7 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         tf = tf0
         von = vortex_on[n]
         tau = tau_v[n]
-        if fl[F_MODULATE] != 0:
+        if flags[n, F_MODULATE] != 0:
             separating = f_prime < prev[5, n]
             if above:
                 if separating:
@@ -438,21 +438,21 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         x[9, n] = _clip01(_foh(x[9, n], prev[5, n], f_prime, ds / tf))
         f_bl = x[9, n]
         # moment lag
-        if fl[F_TABLE_M] != 0:
+        if flags[n, F_TABLE_M] != 0:
             x[10, n] = _foh(x[10, n], prev[7, n], alpha_f, ds / tf0)
         else:
             x[10, n] = _foh(x[10, n], prev[6, n], f_qs, ds / (p[P_F1] * tf0))
         # vortex: clock, source, lift
         k_n = 0.25 * (1.0 + math.sqrt(f_bl)) ** 2
         c_v = cn_c * (1.0 - k_n)
-        restart = (above and von and fl[F_REPEAT] != 0
+        restart = (above and von and flags[n, F_REPEAT] != 0
                    and tau > p[P_TVL] + 2.0 * (1.0 - f_bl) / p[P_STSH])
         tau_start = 0.0 if (above and ((not von) or restart)) else tau
         dcv = c_v - prev[8, n]
         sign_cn_c = 1.0 if cn_c > 0.0 else (-1.0 if cn_c < 0.0 else 0.0)
         feeding = above and tau_start <= p[P_TVL] and dcv * sign_cn_c > 0.0
         tv = p[P_TV]
-        if fl[F_MODULATE] != 0 and von and tau > p[P_TVL]:
+        if flags[n, F_MODULATE] != 0 and von and tau > p[P_TVL]:
             tv = 0.5 * tv
         ratio = ds / tv
         one_minus_e = -math.expm1(-ratio)
@@ -461,10 +461,10 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         vortex_on[n] = above
         # table values at alpha (blending, table drag) and alpha0 (cd0) at the end-of-step Mach
         w_blend = (abs(alpha) - cut) / _BLEND_RAD > 0.0
-        if fl[F_TABLE_D] != 0 or w_blend:
+        if flags[n, F_TABLE_D] != 0 or w_blend:
             _look(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, look_t)
         cd0_table = 0.0
-        if fl[F_CD0_GIVEN] == 0:
+        if flags[n, F_CD0_GIVEN] == 0:
             cd0_table = _look_col(a, p[P_A0], j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, 1)
         prev[0, n] = a_in
         prev[1, n] = q
@@ -475,13 +475,13 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
         prev[6, n] = f_qs
         prev[7, n] = alpha_f
         prev[8, n] = c_v
-        _outputs(n, alpha, a_in, q, m_mid, p, fl, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
+        _outputs(n, alpha, a_in, q, m_mid, p, flags, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
                  look_t, cd0_table, tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef, diag)
     return OK
 
 
 # ---------------------------------------------------------------------------------------------- quasi-steady
-@jit
+@jit(error_model="numpy")
 def quasi_steady(alpha_in, mach_in, q_in, par, flags, bm_axis, bm_vals, bm_keys, bm_counts,
                  tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef):
     """Static-table coefficients at the 3/4-chord angle with pitch damping (the reference's
@@ -499,7 +499,7 @@ def quasi_steady(alpha_in, mach_in, q_in, par, flags, bm_axis, bm_vals, bm_keys,
         rate = q * attached
         alpha_eff = (alpha + 0.5 * rate + math.pi) % _TWO_PI - math.pi
         a = flags[n, F_AIRFOIL]
-        j, fy = _locate_mach(mach, tab_mach[a], tab_counts[a, 1])
+        j, fy = _locate_mach(mach, a, tab_mach, tab_counts)
         _look(a, alpha_eff, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, look)
         ce, se = math.cos(alpha_eff), math.sin(alpha_eff)
         cn = look[0] * ce + look[1] * se

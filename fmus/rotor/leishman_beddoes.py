@@ -131,6 +131,15 @@ API for the rotor (one call per sub-step, all arrays of shape ``shape``, e.g. (b
 the angle of attack of seed Eq. 27 (with the induced inflow already in it). ``shed_wake=False`` when
 the Peters-He wake supplies the induced inflow. ``chord`` may be an array (per station).
 
+Compiled path: ``LeishmanBeddoes(..., compiled=None)`` (the default) advances every station in one call of
+the compiled kernel of ``lb_kernel`` when numba is available (``fmus.common.compiled``), with the table and
+Mach-table look-ups inside; ``compiled=False`` runs the numpy code of this module, the reference
+implementation the kernel is tested against to round-off (``tests/test_lb_kernel.py``), and the path taken
+without numba (``fallback_reason`` says why). ``initialize``, ``time_constants`` and
+``static_separation_point`` always run here. Both paths keep the same state dict (``get_state``): the
+states ``x``, the vortex clock and flag, the previous-step values (``prev_*``), the last coefficients and
+diagnostics; it is the whole state, one path's dict loads into the other.
+
 Per-station airfoils: one model object holds every station; ``airfoil_index`` (integer array of
 ``shape``) selects the airfoil of each station from the list, and the constants are gathered into
 per-station arrays (re-evaluated at each step where a set varies with Mach). Table look-ups loop
@@ -140,6 +149,7 @@ look-up per airfoil (two with the table moment).
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -241,7 +251,7 @@ def _foh(state, u0, u1, ratio):
 
 class _KernelConstants(tuple):
     """The packed per-station constants and tables of the kernel (``lb_kernel.pack_constants``): never
-    written after construction, so a deep copy of the model shares them."""
+    written after construction, so a deep copy of the model shares them (and a pickle leaves them out)."""
 
     def __deepcopy__(self, memo):
         return self
@@ -304,6 +314,29 @@ class LeishmanBeddoes:
         self._size = int(np.prod(self.shape))
         # state of the previous step and last diagnostics: dicts (reference) or packed rows (kernel)
         self.prev = self._diag = self._prev = self._diag_rows = None
+        if self.compiled:
+            self._kernel_constants = _KernelConstants(lb_kernel.pack_constants(self))
+
+    # ------------------------------------------------------------------ copies
+    _SHARED = ("airfoils", "_groups", "_by_mach", "_kernel_constants")  # never written after construction
+
+    def __deepcopy__(self, memo):
+        """A deep copy that shares the airfoils (tables) and the kernel's packed constants, which nothing
+        writes after construction; the state and everything else is copied."""
+        new = object.__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            new.__dict__[key] = value if key in self._SHARED else copy.deepcopy(value, memo)
+        return new
+
+    def __getstate__(self):
+        """Pickled without the kernel's packed constants (rebuilt from the airfoils on unpickling)."""
+        state = dict(self.__dict__)
+        state.pop("_kernel_constants", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
         if self.compiled:
             self._kernel_constants = _KernelConstants(lb_kernel.pack_constants(self))
 
@@ -647,18 +680,20 @@ class LeishmanBeddoes:
         return {k: self._prev[i] for i, k in enumerate(lb_kernel.PREV_NAMES)}
 
     def _load_state(self, state) -> None:
-        """Kernel layout from a state dict (contiguous arrays the kernel updates in place)."""
-        self.tau_v = np.array(np.broadcast_to(np.asarray(state["tau_v"], dtype=float), self.shape))
-        self.vortex_on = np.array(np.broadcast_to(np.asarray(state["vortex_on"], dtype=bool), self.shape))
-        self._prev = np.stack([np.broadcast_to(np.asarray(state[f"prev_{k}"], dtype=float), self.shape)
-                               for k in lb_kernel.PREV_NAMES])
-        self.prev = None
+        """Kernel layout from a state dict (contiguous arrays the kernel updates in place); everything is
+        converted before anything is assigned, so a bad dict leaves the model as it was."""
+        shape = self.shape
+        tau_v = np.array(np.broadcast_to(np.asarray(state["tau_v"], dtype=float), shape))
+        vortex_on = np.array(np.broadcast_to(np.asarray(state["vortex_on"], dtype=bool), shape))
+        prev = np.stack([np.broadcast_to(np.asarray(state[f"prev_{k}"], dtype=float), shape)
+                         for k in lb_kernel.PREV_NAMES])
         c = np.asarray(state["coefficients"], dtype=float)
-        self._coeffs = LBCoefficients(*[c[i].copy() for i in range(5)])
+        coeffs = LBCoefficients(*[np.array(np.broadcast_to(c[i], shape)) for i in range(5)])
         d = state["diagnostics"]
-        self._diag_rows = np.stack([np.broadcast_to(np.asarray(d[k], dtype=float), self.shape)
-                                    for k in lb_kernel.DIAG_NAMES]).reshape(len(lb_kernel.DIAG_NAMES), -1)
-        self._diag = None
+        diag_rows = np.stack([np.broadcast_to(np.asarray(d[k], dtype=float), shape)
+                              for k in lb_kernel.DIAG_NAMES]).reshape(len(lb_kernel.DIAG_NAMES), -1)
+        self.tau_v, self.vortex_on, self._prev, self._coeffs, self._diag_rows = tau_v, vortex_on, prev, coeffs, diag_rows
+        self.prev = self._diag = None
 
     def _lag_input(self, p, a_in, cn_p):
         """Input of state 8: the potential normal force C_N^P (L-B), or with the lagged-angle onset the
@@ -774,11 +809,13 @@ class LeishmanBeddoes:
         x = np.asarray(state["x"], dtype=float)
         if x.shape != self.x.shape:
             raise ValueError(f"LeishmanBeddoes.set_state: x has shape {x.shape}, expected {self.x.shape}")
-        self.x = x.copy()
-        self._initialised = True
         if self.compiled:
             self._load_state(state)
+            self.x = x.copy()
+            self._initialised = True
             return
+        self.x = x.copy()
+        self._initialised = True
         self.tau_v = np.array(state["tau_v"], dtype=float)
         self.vortex_on = np.array(state["vortex_on"], dtype=bool)
         self.prev = {k[5:]: np.array(v) for k, v in state.items() if k.startswith("prev_")}

@@ -58,12 +58,23 @@ def section_flow(velocity_absolute_r: np.ndarray, T_dr: np.ndarray, induced_down
         return section_flow_reference(velocity_absolute_r, T_dr, induced_down, pitch_rate, chord, speed_of_sound,
                                       min_speed)
     shape = np.shape(induced_down)
+    if len(shape) != 2 or shape != np.shape(velocity_absolute_r)[:-1]:  # (the rotor's case needs no broadcast)
+        shape = np.broadcast_shapes(np.shape(velocity_absolute_r)[:-1], np.shape(T_dr)[:-2], np.shape(induced_down),
+                                    np.shape(pitch_rate), (1, np.shape(chord)[-1]))
+    if len(shape) != 2:
+        raise ValueError(f"section_flow: station arrays must be (blades, stations), got shape {shape}")
     out = np.empty((5,) + shape)
     v_d = np.empty(shape + (3,))
-    _section_flow_kernel(velocity_absolute_r, T_dr, np.asarray(induced_down, dtype=float),
-                         np.asarray(pitch_rate, dtype=float), np.asarray(chord, dtype=float),
-                         float(speed_of_sound), float(min_speed), out, v_d)
+    _section_flow_kernel(_as(velocity_absolute_r, shape + (3,)), _as(T_dr, shape + (3, 3)), _as(induced_down, shape),
+                         _as(pitch_rate, shape), _as(chord, shape[1:]), float(speed_of_sound), float(min_speed),
+                         out, v_d)
     return SectionFlow(out[0], out[1], out[2], out[3], out[4], v_d)
+
+
+def _as(a, shape) -> np.ndarray:
+    """A float array of exactly this shape for a kernel (a broadcast view where it has fewer elements)."""
+    a = np.asarray(a, dtype=float)
+    return a if a.shape == shape else np.broadcast_to(a, shape)
 
 
 @jit
@@ -129,11 +140,13 @@ def section_airloads(flow: SectionFlow, cl, cd, cm, chord: np.ndarray, load_frac
         cc = np.where(load_fraction[None, :] > 0, cc, cc * 0.0)
         return airloads(flow, cn, cc, cm * load_fraction[None, :], chord, density)
     shape = np.shape(flow.alpha)
+    if len(shape) != 2:
+        raise ValueError(f"section_airloads: station arrays must be (blades, stations), got shape {shape}")
     force = np.empty(shape + (3,))
     moment = np.empty(shape + (3,))
-    _section_airloads_kernel(np.asarray(cl, dtype=float), np.asarray(cd, dtype=float), np.asarray(cm, dtype=float),
-                             flow.alpha, flow.speed, np.asarray(chord, dtype=float),
-                             np.asarray(load_fraction, dtype=float), float(density), force, moment)
+    _section_airloads_kernel(_as(cl, shape), _as(cd, shape), _as(cm, shape), _as(flow.alpha, shape),
+                             _as(flow.speed, shape), _as(chord, shape[1:]), _as(load_fraction, shape[1:]),
+                             float(density), force, moment)
     return force, moment
 
 
