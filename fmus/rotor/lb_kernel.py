@@ -15,7 +15,11 @@ airfoil's static look-up table (cl, cd, cm, the inverted separation point and th
 (alpha, Mach) grid of ``LBAirfoil``; bilinear, periodic in alpha, clamped in Mach, as ``Table2D``).
 
 Also here: the quasi-steady coefficients (``quasi_steady``, the reference's ``quasi_steady``).
-The index constants below are literal so that a compiled cache never disagrees with them.
+The index constants below are literal so that a compiled cache never disagrees with them. The small
+helpers are inlined (``inline="always"``) and index the packed arrays fully (a sub-array view costs a
+reference count in compiled code); ``_params`` and ``_outputs`` are not inlined (no faster inlined, and
+compiling then takes twice as long). ``error_model="numpy"``: a division by zero gives inf or nan as in the
+reference, rather than an exception.
 """
 from __future__ import annotations
 
@@ -111,7 +115,7 @@ def pack_constants(model) -> tuple:
 
 
 # ---------------------------------------------------------------------------------------------- helpers
-@jit(inline="always", error_model="numpy")
+@jit(error_model="numpy")
 def _params(n, mach, par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p):
     """Constants of station n at this Mach into ``p`` (the reference's ``_params``; the [by_mach] keys
     as ``np.interp``, sharing one search of the Mach axis)."""
@@ -250,7 +254,7 @@ def _clip01(v):
     return min(max(v, 0.0), 1.0)
 
 
-@jit(inline="always", error_model="numpy")
+@jit(error_model="numpy")
 def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
              look_t, cd0_table, tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef, diag):
     """Coefficients and diagnostics of station n at the end of a step (the reference's ``_outputs``)."""
