@@ -77,7 +77,7 @@ def _as(a, shape) -> np.ndarray:
     return a if a.shape == shape else np.broadcast_to(a, shape)
 
 
-@jit
+@jit(error_model="numpy")  # divisions as numpy (inf, nan), not exceptions
 def _section_flow_kernel(v_abs, T_dr, induced, pitch_rate, chord, speed_of_sound, min_speed, out, v_d):
     """Rows of out: alpha, q, speed, mach, yaw (B, K); v_d (B, K, 3); the loop of section_flow_reference."""
     for b in range(induced.shape[0]):
@@ -150,7 +150,7 @@ def section_airloads(flow: SectionFlow, cl, cd, cm, chord: np.ndarray, load_frac
     return force, moment
 
 
-@jit
+@jit(error_model="numpy")
 def _section_airloads_kernel(cl, cd, cm, alpha, speed, chord, load_fraction, density, force, moment):
     """The loop of the reference path of section_airloads."""
     for b in range(alpha.shape[0]):
