@@ -299,3 +299,31 @@ def test_default_follows_the_availability_of_numba():
     _, ker = pair((2,), True)
     assert LeishmanBeddoes(FOILS, (2,)).compiled is COMPILED
     assert ker.compiled
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_copies_and_pickles_continue_the_run_and_share_only_the_constant_tables(compiled):
+    """The rotor's state save (a deep copy) and the FMU's serialisation (a pickle of it): a deep copy shares
+    the airfoil tables and packed kernel constants but no state; a pickle leaves the packed constants out and
+    rebuilds them; both continue the run exactly as the original does."""
+    import copy
+    import pickle
+
+    shape = (2, 7)
+    index = (np.arange(14) % len(FOILS)).reshape(shape)
+    model = LeishmanBeddoes(FOILS, shape, airfoil_index=index, compiled=compiled)
+    model.initialize(*rotor_inputs(0, shape))
+    dt = math.radians(2.0) / 27.0
+    for n in range(1, 40):
+        model.step(*rotor_inputs(n, shape), dt)
+    twin = copy.deepcopy(model)
+    thawed = pickle.loads(pickle.dumps(model))
+    assert twin.airfoils is model.airfoils
+    assert twin.x is not model.x and not np.shares_memory(twin.x, model.x)
+    if compiled:
+        assert twin._kernel_constants is model._kernel_constants
+        assert "_kernel_constants" not in model.__getstate__()
+    runs = []
+    for m in (model, twin, thawed):
+        runs.append([m.step(*rotor_inputs(n, shape), dt).cm for n in range(40, 80)])
+    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(*runs))
