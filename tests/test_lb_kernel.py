@@ -327,3 +327,12 @@ def test_copies_and_pickles_continue_the_run_and_share_only_the_constant_tables(
     for m in (model, twin, thawed):
         runs.append([m.step(*rotor_inputs(n, shape), dt).cm for n in range(40, 80)])
     assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(*runs))
+
+
+def test_the_kernel_has_a_column_for_every_parameter():
+    """Every numeric L-B parameter (all may vary with Mach, except mach_ref) has a kernel column: a key added
+    to the schema without one would be read by the reference and silently missed by the kernel."""
+    from fmus.rotor.lb_kernel import PARAM_KEYS
+    from fmus.rotor.lb_parameters import NUMERIC_KEYS
+
+    assert set(NUMERIC_KEYS) - {"mach_ref"} <= set(PARAM_KEYS)
