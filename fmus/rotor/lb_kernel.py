@@ -19,7 +19,8 @@ The index constants below are literal so that a compiled cache never disagrees w
 helpers are inlined (``inline="always"``) and index the packed arrays fully (a sub-array view costs a
 reference count in compiled code); ``_params`` and ``_outputs`` are not inlined (no faster inlined, and
 compiling then takes twice as long). ``error_model="numpy"``: a division by zero gives inf or nan as in the
-reference, rather than an exception.
+reference, rather than an exception. No reference counting (``_no_refcount_option``): the caller passes
+every array, scratch ones included (``p``, ``look``), and the kernels allocate nothing.
 """
 from __future__ import annotations
 
@@ -27,7 +28,23 @@ import math
 
 import numpy as np
 
-from ..common.compiled import jit
+from ..common.compiled import COMPILED, jit
+
+
+def _no_refcount_option() -> dict:
+    """numba's ``_nrt=False``: no reference counting (the kernels allocate nothing and take every array from
+    the caller; with it, the atomic reference-count updates of the arrays passed between the helpers took
+    about a third of the kernel's time). Left out if this numba has no such option."""
+    if not COMPILED:
+        return {}
+    try:
+        from numba.core.cpu import CPUTargetOptions  # noqa: PLC0415
+    except Exception:  # pragma: no cover - a numba without that module
+        return {}
+    return {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
+
+
+_NO_NRT = _no_refcount_option()
 
 # order of the columns of ``par`` (names of LBParameters values, plus two derived per-station constants)
 PARAM_KEYS = ("CN_alpha", "alpha0", "alpha1", "alpha2", "S1", "S2", "S3", "S4", "K0", "K1", "K2", "m_moment",
@@ -115,7 +132,7 @@ def pack_constants(model) -> tuple:
 
 
 # ---------------------------------------------------------------------------------------------- helpers
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def _params(n, mach, par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p):
     """Constants of station n at this Mach into ``p`` (the reference's ``_params``; the [by_mach] keys
     as ``np.interp``, sharing one search of the Mach axis)."""
@@ -151,7 +168,7 @@ def _params(n, mach, par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p):
             p[bm_keys[a, k]] = slope * (mach - bm_axis[a, j]) + bm_vals[a, k, j]
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _locate_alpha(x, a, tab_alpha, tab_counts, tab_bucket):
     """Interval and fraction of angle x on the periodic angle axis of airfoil a (period 2 pi), as Table2D:
     the last breakpoint <= x (the wrap interval [axis[nx-1], axis[0] + 2 pi] last), found from the bucket
@@ -176,7 +193,7 @@ def _locate_alpha(x, a, tab_alpha, tab_counts, tab_bucket):
     return i, i1, frac
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _locate_mach(m, a, tab_mach, tab_counts):
     """Interval and fraction of m on the clamped Mach axis of airfoil a, as Table2D."""
     ny = tab_counts[a, 1]
@@ -195,13 +212,13 @@ def _locate_mach(m, a, tab_mach, tab_counts):
     return lo, frac
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _bilinear(v, a, i, i1, fx, j, fy, col):
     return ((v[a, i, j, col] * (1 - fx) + v[a, i1, j, col] * fx) * (1 - fy)
             + (v[a, i, j + 1, col] * (1 - fx) + v[a, i1, j + 1, col] * fx) * fy)
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _look(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, out):
     """cl, cd, cm, f_table, x_cp_table of airfoil a at alpha, and at the Mach interval (j, fy) of
     ``_locate_mach``, into out[:5]."""
@@ -210,14 +227,14 @@ def _look(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, out):
         out[c] = _bilinear(tab_val, a, i, i1, fx, j, fy, c)
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _look_col(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, col):
     """Column col of the static table of airfoil a at alpha and the Mach interval (j, fy)."""
     i, i1, fx = _locate_alpha(alpha, a, tab_alpha, tab_counts, tab_bucket)
     return _bilinear(tab_val, a, i, i1, fx, j, fy, col)
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _foh(state, u0, u1, ratio):
     """Exact update of dx/dt = (u - x)/T over a step with u linear from u0 to u1; ratio = dt/T > 0."""
     one_minus_e = -math.expm1(-ratio)
@@ -225,7 +242,7 @@ def _foh(state, u0, u1, ratio):
     return (1.0 - one_minus_e) * state + one_minus_e * u0 + (u1 - u0) * ramp
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _fit_f(alpha, p, alpha1):
     """Beddoes exponential fit of the static separation point."""
     if alpha >= p[P_A0]:
@@ -238,7 +255,7 @@ def _fit_f(alpha, p, alpha1):
     return 0.04 + 0.66 * math.exp(min((a1 - x) / s2, 0.0))
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _stall_excess(p, onset_angle, cn_prime, q):
     """How far past the onset, as a normal force (> 0: stalled); the reference's ``_stall_excess``."""
     if onset_angle:
@@ -249,12 +266,12 @@ def _stall_excess(p, onset_angle, cn_prime, q):
     return abs(cn_prime) - (p[P_CN1] if cn_prime >= 0.0 else p[P_CN2])
 
 
-@jit(inline="always", error_model="numpy")
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _clip01(v):
     return min(max(v, 0.0), 1.0)
 
 
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn_i, x, tau_v, vortex_on,
              look_t, cd0_table, tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef, diag):
     """Coefficients and diagnostics of station n at the end of a step (the reference's ``_outputs``)."""
@@ -316,7 +333,7 @@ def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn
     diag[8, n] = 1.0 if vortex_on[n] else 0.0
 
 
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def _all_finite(arr):
     for i in range(arr.size):
         if not math.isfinite(arr[i]):
@@ -324,7 +341,7 @@ def _all_finite(arr):
     return True
 
 
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in):
     if not (_all_finite(alpha_in) and _all_finite(q_in) and _all_finite(mach_in) and _all_finite(speed_in)
             and _all_finite(chord_in)):
@@ -336,18 +353,16 @@ def _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in):
 
 
 # ---------------------------------------------------------------------------------------------- step
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_speed,
             par, flags, bm_axis, bm_vals, bm_keys, bm_counts, tab_alpha, tab_mach, tab_val, tab_counts,
-            tab_bucket, x, tau_v, vortex_on, prev, coef, diag):
+            tab_bucket, x, tau_v, vortex_on, prev, coef, diag, p, look_t):
     """Advance every station by dt to the end-of-step inputs (1-D arrays; an input shorter than the
     N stations repeats with period its size, i.e. broadcast over leading axes). Returns a status code."""
     status = _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in)
     if status != OK:
         return status
     n_st = x.shape[1]
-    p = np.empty(N_PARAMS)
-    look_t = np.empty(5)
     for n in range(n_st):
         a = flags[n, F_AIRFOIL]
         onset_angle = flags[n, F_ONSET_ANGLE] != 0
@@ -485,15 +500,13 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
 
 
 # ---------------------------------------------------------------------------------------------- quasi-steady
-@jit(error_model="numpy")
+@jit(error_model="numpy", **_NO_NRT)
 def quasi_steady(alpha_in, mach_in, q_in, par, flags, bm_axis, bm_vals, bm_keys, bm_counts,
-                 tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef):
+                 tab_alpha, tab_mach, tab_val, tab_counts, tab_bucket, coef, p, look):
     """Static-table coefficients at the 3/4-chord angle with pitch damping (the reference's
     ``quasi_steady``) into coef (rows cn, cc, cm, cl, cd). Returns a status code."""
     if not (_all_finite(alpha_in) and _all_finite(mach_in) and _all_finite(q_in)):
         return NON_FINITE_INPUT
-    p = np.empty(N_PARAMS)
-    look = np.empty(5)
     for n in range(coef.shape[1]):
         alpha = (alpha_in[n % alpha_in.size] + math.pi) % _TWO_PI - math.pi
         mach = min(max(mach_in[n % mach_in.size], 0.0), 0.95)

@@ -407,7 +407,7 @@ class LeishmanBeddoes:
         if self.compiled:
             coef = np.empty((5, self._size))
             status = lb_kernel.quasi_steady(self._flat(alpha), self._flat(mach), self._flat(0.0 if q is None else q),
-                                            *self._kernel_constants, coef)
+                                            *self._kernel_constants, coef, np.empty(lb_kernel.N_PARAMS), np.empty(5))
             self._raise_status(status, None)
             return self._coefficients_from(coef)
         alpha, mach, q = self._inputs(alpha, mach, 0.0 if q is None else q)
@@ -660,7 +660,8 @@ class LeishmanBeddoes:
         diag = np.empty((len(lb_kernel.DIAG_NAMES), n))
         status = lb_kernel.lb_step(*ins, dt, self.shed_wake, self.min_speed, *self._kernel_constants,
                                    self.x.reshape(N_STATES, n), self.tau_v.reshape(n), self.vortex_on.reshape(n),
-                                   self._prev.reshape(len(lb_kernel.PREV_NAMES), n), coef, diag)
+                                   self._prev.reshape(len(lb_kernel.PREV_NAMES), n), coef, diag,
+                                   np.empty(lb_kernel.N_PARAMS), np.empty(5))
         self._raise_status(status, ins[4])
         self._coeffs = self._coefficients_from(coef)
         self._diag_rows = diag
