@@ -235,6 +235,13 @@ def _look_col(a, alpha, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, col):
 
 
 @jit(inline="always", error_model="numpy", **_NO_NRT)
+def _wrap_pi(a):
+    """np.mod(a + pi, 2 pi) - pi (the float mod is exact, and costly, for a + pi already in [0, 2 pi))."""
+    d = a + math.pi
+    return (d if 0.0 <= d < _TWO_PI else d % _TWO_PI) - math.pi
+
+
+@jit(inline="always", error_model="numpy", **_NO_NRT)
 def _foh(state, u0, u1, ratio):
     """Exact update of dx/dt = (u - x)/T over a step with u linear from u0 to u1; ratio = dt/T > 0."""
     one_minus_e = -math.expm1(-ratio)
@@ -283,7 +290,8 @@ def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn
     cn_prime = p[P_CNA] * x[8, n] if onset_angle else x[8, n]
     excess = _stall_excess(p, onset_angle, cn_prime, q)
     phi = max(p[P_DF] * excess + (f_prime - f_bl) if excess > 0.0 else 0.0, 0.0)
-    cc = p[P_ETA] * cn_c * math.tan(alpha_e) * sqrt_f * max(f_bl, 1e-12) ** phi
+    # x ** 0 is 1 exactly: pow only while shedding (as for every skipped call below, the result is the same)
+    cc = p[P_ETA] * cn_c * math.tan(alpha_e) * sqrt_f * (max(f_bl, 1e-12) ** phi if phi != 0.0 else 1.0)
     if flags[n, F_TABLE_M] != 0:
         a = flags[n, F_AIRFOIL]
         j, fy = _locate_mach(mach, a, tab_mach, tab_counts)
@@ -293,7 +301,7 @@ def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn
         x_cp = p[P_K0] + p[P_K1] * (1.0 - f_m) + p[P_K2] * math.sin(math.pi * f_m ** p[P_MM])
     cm_q_circ = -(p[P_CNA] / 16.0) * ((1.0 - p[P_A5]) * q + p[P_A5] * x[6, n])
     cm_imp = (-(p[P_A3] * (a_in - x[4, n]) + p[P_A4] * (a_in - x[5, n])) - (7.0 / 12.0) * (q - x[7, n])) / mach
-    xcp_v = p[P_XCPV] * (1.0 - math.cos(math.pi * min(tau_v[n] / p[P_TVL], 1.0)))
+    xcp_v = p[P_XCPV] * (1.0 - math.cos(math.pi * min(tau_v[n] / p[P_TVL], 1.0))) if tau_v[n] != 0.0 else 0.0
     cm = p[P_CM0] + x_cp * cn_f + cm_q_circ + cm_imp - xcp_v * x[11, n]
     ca, sa = math.cos(a_in), math.sin(a_in)
     cd0 = p[P_CD0] if flags[n, F_CD0_GIVEN] != 0 else cd0_table
@@ -303,7 +311,7 @@ def _outputs(n, alpha, a_in, q, mach, p, flags, f_prime, f_qs, alpha_e, cn_c, cn
         cn_sc = p[P_CNA] * (a_in - p[P_A0])
         sqrt_fs = math.sqrt(_clip01(f_qs))
         phi_s = max(p[P_DF] * _stall_excess(p, onset_angle, cn_sc, 0.0), 0.0)
-        cc_s = p[P_ETA] * cn_sc * math.tan(a_in) * sqrt_fs * max(f_qs, 1e-12) ** phi_s
+        cc_s = p[P_ETA] * cn_sc * math.tan(a_in) * sqrt_fs * (max(f_qs, 1e-12) ** phi_s if phi_s != 0.0 else 1.0)
         cd_lb_static = cd0 + cn_sc * 0.25 * (1.0 + sqrt_fs) ** 2 * sa - cc_s * ca
         cd_t = look_t[1] + cd - cd_lb_static
         cl = (cn - cd_t * sa) / ca
@@ -366,7 +374,7 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
     for n in range(n_st):
         a = flags[n, F_AIRFOIL]
         onset_angle = flags[n, F_ONSET_ANGLE] != 0
-        alpha = (alpha_in[n % alpha_in.size] + math.pi) % _TWO_PI - math.pi
+        alpha = _wrap_pi(alpha_in[n % alpha_in.size])
         q = q_in[n % q_in.size]
         mach = min(max(mach_in[n % mach_in.size], 0.01), 0.95)
         speed = max(speed_in[n % speed_in.size], min_speed)
@@ -508,13 +516,13 @@ def quasi_steady(alpha_in, mach_in, q_in, par, flags, bm_axis, bm_vals, bm_keys,
     if not (_all_finite(alpha_in) and _all_finite(mach_in) and _all_finite(q_in)):
         return NON_FINITE_INPUT
     for n in range(coef.shape[1]):
-        alpha = (alpha_in[n % alpha_in.size] + math.pi) % _TWO_PI - math.pi
+        alpha = _wrap_pi(alpha_in[n % alpha_in.size])
         mach = min(max(mach_in[n % mach_in.size], 0.0), 0.95)
         q = q_in[n % q_in.size]
         _params(n, min(max(mach, 0.01), 0.95), par, flags, bm_axis, bm_vals, bm_keys, bm_counts, p)
         attached = 1.0 - _clip01((abs(alpha) - p[P_CUT]) / _BLEND_RAD)
         rate = q * attached
-        alpha_eff = (alpha + 0.5 * rate + math.pi) % _TWO_PI - math.pi
+        alpha_eff = _wrap_pi(alpha + 0.5 * rate)
         a = flags[n, F_AIRFOIL]
         j, fy = _locate_mach(mach, a, tab_mach, tab_counts)
         _look(a, alpha_eff, j, fy, tab_alpha, tab_val, tab_counts, tab_bucket, look)
