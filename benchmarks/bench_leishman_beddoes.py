@@ -5,8 +5,9 @@ forward flight mu = 0.3 (UH-60A radius and chord), inputs precomputed. Also the 
 aerodynamic update without the blade kinematics (section flow, L-B step, airloads, as
 RotorModel._aero_update calls them) on the same inputs.
 
-Each time is the minimum over ``repeats`` runs of the revolution (the machine is shared: the minimum is
-the least disturbed). Prints one JSON object."""
+Each time is the minimum over ``repeats`` runs of the revolution, wall clock (``*_us_per_step``) and
+process CPU time (``*_cpu_us_per_step``, less disturbed when other work shares the machine; the minimum is
+the least disturbed run). Prints one JSON object."""
 from __future__ import annotations
 
 import json
@@ -70,36 +71,38 @@ def case(blades: int, stations: int, repeats: int) -> dict:
         model.initialize(a, q, m, v, CHORD)
         model.step(a, q, m, v, CHORD, dt)  # compile (or load the cache) outside the timing
         saved = model.get_state()
-        best = math.inf
-        for _ in range(repeats):
-            model.set_state(saved)
-            t0 = time.perf_counter()
+
+        def lb_only():
             for a, q, m, v, *_ in prepared[1:]:
                 model.step(a, q, m, v, CHORD, dt)
-            best = min(best, time.perf_counter() - t0)
-        result[f"{label}_us_per_step"] = round(best / steps * 1e6, 2)
-        # the rotor's aerodynamic update: section flow, L-B step, airloads
-        best = math.inf
-        for _ in range(repeats):
-            model.set_state(saved)
-            t0 = time.perf_counter()
+
+        def aero_update():  # the rotor's aerodynamic update: section flow, L-B step, airloads
             for *_, v_abs, triad, rate in prepared[1:]:
                 flow = section_flow(v_abs, triad, lambda_i, rate, chord, SOUND, compiled=compiled)
                 c = model.step(flow.alpha, flow.pitch_rate, flow.mach, flow.speed, chord[None, :], dt)
                 section_airloads(flow, c.cl, c.cd, c.cm, chord, fraction, 1.225, compiled=compiled)
-            best = min(best, time.perf_counter() - t0)
-        result[f"{label}_aero_update_us_per_step"] = round(best / steps * 1e6, 2)
+
+        for name, run in (("", lb_only), ("aero_update_", aero_update)):
+            wall = cpu = math.inf
+            for _ in range(repeats):
+                model.set_state(saved)
+                t0, c0 = time.perf_counter(), time.process_time()
+                run()
+                wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - c0)
+            result[f"{label}_{name}us_per_step"] = round(wall / steps * 1e6, 2)
+            result[f"{label}_{name}cpu_us_per_step"] = round(cpu / steps * 1e6, 2)
     if result["kernel_us_per_step"]:
         result["speed_up"] = round(result["reference_us_per_step"] / result["kernel_us_per_step"], 1)
         result["aero_update_speed_up"] = round(result["reference_aero_update_us_per_step"]
                                                / result["kernel_aero_update_us_per_step"], 1)
         result["kernel_ns_per_station_step"] = round(result["kernel_us_per_step"] * 1e3 / (blades * stations), 1)
+        result["cpu_speed_up"] = round(result["reference_cpu_us_per_step"] / result["kernel_cpu_us_per_step"], 1)
     return result
 
 
-def main(repeats: int = 5) -> dict:
+def main(repeats: int = 7) -> dict:
     return {"benchmark": "leishman_beddoes", "azimuth_step_deg": 2.0, "omega_rad_s": OMEGA, "repeats": repeats,
-            "timing": "minimum over the repeats of one revolution, per step",
+            "timing": "minimum over the repeats of one revolution, per step (wall clock; cpu: process time)",
             "compiled_available": COMPILED, "fallback_reason": FALLBACK_REASON,
             "cases": [case(4, 12, repeats), case(4, 20, repeats)]}
 
