@@ -366,7 +366,9 @@ def lb_step(alpha_in, q_in, mach_in, speed_in, chord_in, dt, shed_wake, min_spee
             par, flags, bm_axis, bm_vals, bm_keys, bm_counts, tab_alpha, tab_mach, tab_val, tab_counts,
             tab_bucket, x, tau_v, vortex_on, prev, coef, diag, p, look_t):
     """Advance every station by dt to the end-of-step inputs (1-D arrays; an input shorter than the
-    N stations repeats with period its size, i.e. broadcast over leading axes). Returns a status code."""
+    N stations repeats with period its size, i.e. broadcast over leading axes). x (12, N), tau_v, vortex_on
+    (N,) and prev (9, N) are updated in place, coef (5, N) and diag (9, N) written; p (N_PARAMS,) and
+    look_t (5,) are scratch. Returns a status code (nothing is written unless it is OK)."""
     status = _check_inputs(alpha_in, q_in, mach_in, speed_in, chord_in)
     if status != OK:
         return status
