@@ -346,7 +346,9 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
                                     revs, stages, trim.time)
         if not res.converged:
             worst = int(np.argmax(np.abs(res.residuals)))
-            say(f"  trim did not converge: largest residual {targets[worst].output} = "
+            why = ("no step lowered the residual any more (not smooth or not periodic enough: stall?)"
+                   if res.stalled else f"{max_iterations} iterations were not enough")
+            say(f"  trim did not converge ({why}): largest residual {targets[worst].output} = "
                 f"{res.residuals[worst] * targets[worst].scale:.4g} (tolerance {tolerance * targets[worst].scale:.3g}),"
                 f" periodicity {res.periodicity:.2e}; unknowns " + _format(res.unknowns))
     except BaseException:

@@ -76,6 +76,7 @@ class TrimResult:
     history: list[dict] = field(default_factory=list)
     measured: np.ndarray | None = None
     jacobian: np.ndarray | None = None   # the last (Broyden-updated) Jacobian, for a warm start
+    stalled: bool = False                # stopped: no step along a fresh Jacobian lowered the residual
 
 
 def harmonic_measure(values: np.ndarray, psi: np.ndarray, measure: str) -> float:
@@ -204,6 +205,7 @@ class PeriodicTrim:
         jac = None if jacobian is None else np.array(jacobian, dtype=float)
         borrowed = jac is not None      # from elsewhere: rebuilt at once when its first step fails
         fresh = False                   # built by finite differences at the current point
+        stalled = False
         for it in range(1, max_iterations + 1):
             if np.max(np.abs(r)) < tol and per < tol:
                 return TrimResult(True, x, r, it - 1, self.evaluations, per, history, measured, jac)
@@ -236,6 +238,17 @@ class PeriodicTrim:
                 jac, borrowed = None, False
                 self.say(f"  trim iteration {it}: the Jacobian did not lower the residual; rebuilding it here")
                 continue
+            if np.linalg.norm(r_new) >= np.linalg.norm(r):
+                # even a Jacobian built here finds no step down to 1/8 of Newton's that lowers the
+                # residual: the residual is not smooth or not periodic enough at this resolution (e.g.
+                # stall); stop at the best point rather than walk uphill
+                self.master.set_state(start[0])
+                self.time = start[1]
+                self._apply(x)
+                self.say(f"  trim iteration {it}: no step along a fresh Jacobian lowers |residual| = "
+                         f"{np.linalg.norm(r):.3e} (periodicity {per:.2e}); stopping at the best point")
+                stalled = True
+                break
             fresh = False
             s = x_new - x
             y = r_new - r
@@ -247,7 +260,8 @@ class PeriodicTrim:
             self.say(f"  trim iteration {it}: |residual| = {np.linalg.norm(r):.3e}, periodicity {per:.2e}"
                      f" ({settles} settling evaluations)")
         converged = bool(np.max(np.abs(r)) < tol and per < tol)
-        return TrimResult(converged, x, r, max_iterations, self.evaluations, per, history, measured, jac)
+        return TrimResult(converged, x, r, len(history) - 1, self.evaluations, per, history, measured, jac,
+                          stalled)
 
     def _jacobian(self, x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Forward differences, base point and perturbations all from the same saved state;
