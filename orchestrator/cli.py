@@ -16,10 +16,28 @@ def _command_modules():
             yield importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
+def version() -> str:
+    """The installed distribution's version; from pyproject.toml when run from a source tree."""
+    from importlib import metadata
+    from pathlib import Path
+
+    try:
+        return metadata.version("helicosim")
+    except metadata.PackageNotFoundError:
+        import tomllib
+
+        pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+        try:
+            return tomllib.loads(pyproject.read_text())["project"]["version"] + " (source tree)"
+        except (OSError, KeyError, tomllib.TOMLDecodeError):
+            return "unknown (not installed)"
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     parser = argparse.ArgumentParser(
         prog="helicosim",
         description="Helicopter comprehensive analysis (Li & Chen 2010) as FMI 2.0 co-simulation FMUs.")
+    parser.add_argument("--version", action="version", version=f"helicosim {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     runners = {}
     for mod in _command_modules():

@@ -13,17 +13,45 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import logging
+import os
 import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 
+# The FMUs also report a failure through Python's logging (pythonfmu drops FMI log messages for
+# hosts that instantiate without logging); this host reads the FMI log itself, so it silences that.
+logging.getLogger("helicosim.fmu").addHandler(logging.NullHandler())
+
 # One extraction per FMU file and process: the FMU's Python modules stay imported (all FMUs
 # share the host's interpreter), so their files must outlive any one instance. Removed at exit.
 _EXTRACTED: dict[tuple[str, int, int], str] = {}
+
+
+def _safe_for_pythonfmu(folder: str) -> bool:
+    # pythonfmu 0.7's wrapper crashes the process (segfault at instantiate) when the extraction
+    # path holds a non-ASCII character or '#'
+    return folder.isascii() and "#" not in folder
+
+
+def extraction_root() -> str:
+    """A writable folder with a path pythonfmu can load from: the temporary folder if its path is
+    ASCII without '#', else the first such of /tmp, /var/tmp, the public folder (Windows) and the
+    working directory. ComponentError if there is none."""
+    candidates = [tempfile.gettempdir(), "/tmp", "/var/tmp", os.environ.get("PUBLIC", ""), os.getcwd()]
+    for folder in candidates:
+        if folder and _safe_for_pythonfmu(os.path.abspath(folder)) and os.path.isdir(folder) \
+                and os.access(folder, os.W_OK | os.X_OK):
+            return os.path.abspath(folder)
+    raise ComponentError(f"no folder to extract FMUs into: the temporary folder {tempfile.gettempdir()!r} "
+                         "has a non-ASCII character or '#' in its path, which crashes pythonfmu 0.7 FMUs; set "
+                         "TMPDIR (TEMP on Windows) to a folder with a plain ASCII path")
 
 
 def _extracted(path: Path) -> str:
@@ -32,10 +60,58 @@ def _extracted(path: Path) -> str:
     st = path.stat()
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
     if key not in _EXTRACTED or not Path(_EXTRACTED[key]).is_dir():
-        folder = tempfile.mkdtemp(prefix=f"helicosim_{path.stem}_")
-        extract(str(path), folder)
+        folder = tempfile.mkdtemp(prefix=f"helicosim_{path.stem}_", dir=extraction_root())
+        try:
+            extract(str(path), folder)
+        except BaseException:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
         _EXTRACTED[key] = folder
     return _EXTRACTED[key]
+
+
+# Ctrl-C while an FMU call runs: Python delivers the KeyboardInterrupt inside the FMU's own Python
+# code, which pythonfmu's wrapper turns into fmi2Fatal (the instance is lost, the run reports an FMU
+# failure). While an FMU call is under way the SIGINT handler only notes the interrupt; it is raised
+# when the call has returned, so the FMU path stops like the in-process one (KeyboardInterrupt, the
+# instances intact and terminated normally, no result written).
+_fmu_calls = 0
+_interrupt_pending = False
+
+
+def _sigint(signum, frame) -> None:
+    global _interrupt_pending
+    if _fmu_calls:
+        _interrupt_pending = True
+    else:
+        raise KeyboardInterrupt
+
+
+def _guard_interrupts() -> None:
+    """Install the deferring SIGINT handler (main thread, only over Python's default handler)."""
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _sigint)
+
+
+class _FmuCall:
+    """Context of one call into an FMU: an interrupt during it is raised after it."""
+
+    def __enter__(self):
+        global _fmu_calls
+        _fmu_calls += 1
+
+    def __exit__(self, *exc):
+        global _fmu_calls, _interrupt_pending
+        _fmu_calls -= 1
+        if not _fmu_calls and _interrupt_pending:
+            _interrupt_pending = False
+            if exc[0] is None:
+                raise KeyboardInterrupt
+        return False
+
+
+_FMU_CALL = _FmuCall()
 
 
 @atexit.register
@@ -146,7 +222,9 @@ class FmuComponent:
             addLoggerProxy(ctypes.byref(self._callbacks))  # formats the C variadic message
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip_dir,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-            fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+            _guard_interrupts()
+            with _FMU_CALL:
+                fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
             self._fmu = fmu
             self._call("setupExperiment", lambda: fmu.setupExperiment(startTime=start_time))
             self._call("enterInitializationMode", fmu.enterInitializationMode)
@@ -189,7 +267,8 @@ class FmuComponent:
         from fmpy.fmi1 import FMICallException
 
         try:
-            return fn()
+            with _FMU_CALL:
+                return fn()
         except FMICallException as exc:
             raise ComponentError(f"{self.name}: {what} returned status {exc.status}: {self._reason()}") from None
 
@@ -265,17 +344,18 @@ class FmuComponent:
     def terminate(self) -> None:
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
-            try:
-                fmu.terminate()
-            except Exception:
-                pass  # a failed instance may refuse to terminate; freeing it is what matters
-            try:
-                fmu.freeInstance()
-            except Exception:
-                pass
+            with _FMU_CALL:
+                try:
+                    fmu.terminate()
+                except Exception:
+                    pass  # a failed instance may refuse to terminate; freeing it is what matters
+                try:
+                    fmu.freeInstance()
+                except Exception:
+                    pass
 
     def __del__(self):
         try:
             self.terminate()
-        except Exception:
+        except BaseException:   # also a pending interrupt: never from a finaliser
             pass

@@ -122,6 +122,9 @@ class Master:
                 if var not in index:
                     raise ConfigError(f"[components.{comp}.inputs] {var!r} is not an input of {comp}; "
                                       f"inputs are {', '.join(inputs[comp][:12])}{' ...' if len(inputs[comp]) > 12 else ''}")
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+                    raise ConfigError(f"[components.{comp}.inputs] {var} = {value!r}: a constant input must be a "
+                                      "finite number (SI units)")
                 self.inputs[comp][index[var]] = float(value)
         # per target component: (source component, source indices, target indices)
         self.links: dict[str, list[tuple[str, np.ndarray, np.ndarray]]] = {n: [] for n in components}

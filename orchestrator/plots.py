@@ -18,29 +18,84 @@ def _pyplot():
     return plt
 
 
-def plot_time_histories(names: Sequence[str], units: Sequence[str], data: np.ndarray, path: str | Path,
-                        title: str = "", max_panels: int = 12) -> Path:
-    """One panel per recorded signal (the first ``max_panels``) against time."""
+def signal_groups(names: Sequence[str]) -> list[tuple[str, list[int]]]:
+    """Columns 2.. grouped by signal: the elements of one array (``rotor.hub.F[1..3]``) share a panel,
+    in the order the record gives them; nothing is left out."""
+    groups: dict[str, list[int]] = {}
+    for j, name in enumerate(names[2:], start=2):
+        groups.setdefault(name.split("[", 1)[0], []).append(j)
+    return list(groups.items())
+
+
+def periodicity(data: np.ndarray, steps_per_revolution: int) -> float | None:
+    """Largest change between the last two revolutions of any recorded signal, relative to its range
+    over the last revolution (None with fewer than two revolutions)."""
+    n = steps_per_revolution
+    if data.shape[0] < 2 * n + 1 or data.shape[1] <= 2:
+        return None
+    last, before = data[-n:, 2:], data[-2 * n:-n, 2:]
+    scale = np.ptp(last, axis=0)
+    scale = np.where(scale > 0, scale, np.maximum(np.abs(last).max(axis=0), 1e-300))
+    return float(np.max(np.max(np.abs(last - before), axis=0) / scale))
+
+
+def plot_run(names: Sequence[str], units: Sequence[str], data: np.ndarray, path: str | Path, title: str = "",
+             steps_per_revolution: float | None = None) -> str:
+    """Every recorded signal, one panel per signal (array elements together). With
+    ``steps_per_revolution`` (a rotor run) the x axis is the azimuth of blade 1 over one revolution and
+    each revolution is a line (earlier ones faint, the last bold), so a start-up transient shows as
+    such; otherwise the x axis is time. Returns a note on the periodicity of the last two revolutions."""
     plt = _pyplot()
-    columns = list(range(2, min(len(names), 2 + max_panels)))
-    n = max(len(columns), 1)
-    ncols = 2 if n > 3 else 1
+    groups = signal_groups(names)
+    n = max(len(groups), 1)
+    ncols = 1 if n <= 3 else 2 if n <= 10 else 3
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6 * ncols, 2.2 * nrows), sharex=True, squeeze=False)
-    for ax, j in zip(axes.flat, columns):
-        ax.plot(data[:, 0], data[:, j], lw=1.2)
-        ax.set_ylabel(f"{names[j]}\n[{units[j]}]", fontsize=8)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5.2 * ncols, 2.3 * nrows + 0.8), squeeze=False)
+    spr = int(round(steps_per_revolution)) if steps_per_revolution else 0
+    periodic = spr > 0 and abs(steps_per_revolution - spr) < 1e-9 and data.shape[0] > spr
+    note = ""
+    if periodic:
+        n_rev = (data.shape[0] - 1) // spr
+        first = data.shape[0] - 1 - n_rev * spr          # whole revolutions, ending at the last row
+        revs = [slice(first + k * spr, first + (k + 1) * spr + 1) for k in range(n_rev)]
+        change = periodicity(data, spr)
+        if change is not None:
+            note = (f"the last two revolutions differ by {100 * change:.2g} % of the signal range"
+                    + ("" if change < 0.01 else ": not periodic yet, run more revolutions"))
+    for ax, (group, cols) in zip(axes.flat, groups):
+        for c_index, j in enumerate(cols):
+            label = names[j][len(group):] or None if len(cols) > 1 else None
+            colour = f"C{c_index % 10}"
+            if periodic:
+                for k, sl in enumerate(revs):
+                    last = k == len(revs) - 1
+                    psi = data[sl, 1] - data[sl.start, 1]
+                    ax.plot(psi, data[sl, j], color=colour, lw=1.6 if last else 0.8,
+                            alpha=1.0 if last else 0.25 + 0.5 * (k + 1) / len(revs), label=label if last else None)
+            else:
+                ax.plot(data[:, 0], data[:, j], color=colour, lw=1.2, label=label)
+        unit = units[cols[0]]
+        ax.set_ylabel(f"{group}\n[{unit}]" if unit else group, fontsize=8)
+        if len(cols) > 1:
+            ax.legend(fontsize=7, ncol=min(len(cols), 4))
         ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
-    for ax in list(axes.flat)[len(columns):]:
+        if periodic:
+            ax.set_xlim(0, 360)
+            ax.set_xticks(range(0, 361, 90))
+            ax.set_xlabel("azimuth of blade 1 in the revolution [deg]", fontsize=8)
+        else:
+            ax.set_xlabel("time [s]", fontsize=8)
+    for ax in list(axes.flat)[len(groups):]:
         ax.set_visible(False)
-    if title:
-        fig.suptitle(title, fontsize=10)
+    lines = [title] if title else []
+    if periodic:
+        lines.append(f"revolutions 1-{len(revs)} overlaid (the last bold)" + (f"; {note}" if note else ""))
+    if lines:
+        fig.suptitle("\n".join(lines), fontsize=9)
     fig.tight_layout()
-    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
-    return out
+    return note
 
 
 def plot_rotor_revolution(names: Sequence[str], units: Sequence[str], data: np.ndarray, path: str | Path,

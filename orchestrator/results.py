@@ -40,21 +40,33 @@ def write_csv_atomic(path: str | Path, names: Sequence[str], units: Sequence[str
 
 def write_atomic_via(path: str | Path, writer) -> Path:
     """Call ``writer(tmp_path)`` then rename to ``path`` (for PNGs and other files)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+    return write_all_atomic([(path, writer)])[0]
+
+
+def write_all_atomic(items) -> list[Path]:
+    """For each ``(path, writer)``: ``writer(tmp)`` into a temporary file beside ``path``; only when
+    every one is written are they renamed over their targets, so either all files appear or none.
+    The files get the permissions of an ordinary file (0666 less the umask)."""
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)       # mkstemp makes the file private; results are ordinary files
+    temps: list[tuple[str, Path]] = []
     try:
-        writer(tmp)
-        os.replace(tmp, path)
+        for path, writer in items:
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+            os.close(fd)
+            temps.append((tmp, path))
+            os.chmod(tmp, 0o666 & ~umask)       # mkstemp makes the file private; results are ordinary files
+            writer(tmp)
+        for tmp, path in temps:
+            os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        for tmp, _ in temps:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
         raise
-    return path
+    return [path for _, path in temps]
 
 
 def check_writable(path: str | Path, what: str = "output") -> Path:

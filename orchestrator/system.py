@@ -100,7 +100,34 @@ class SystemSpec:
 
     @property
     def n_steps(self) -> int:
-        return int(round(self.settings["stop_revolutions"] * 360.0 / self.settings["step_deg"]))
+        return run_steps(self.settings["stop_revolutions"], self.settings["step_deg"])
+
+    def run_summary(self, backend: str | None = None) -> str:
+        """What the run is, from the settings it runs with (for CSV comments and plot titles)."""
+        s = self.settings
+        kinds = sorted({backend or c.backend for c in self.components.values()})
+        return (f"{s['description'] or (self.path.stem if self.path else 'system')}: {s['algorithm']}, "
+                f"{s['step_deg']:g} deg steps ({self.step_time * 1e3:.4g} ms) at {s['rotor_speed']:g} rad/s, "
+                f"{s['stop_revolutions']:g} rev from t = {s['start_time']:g} s, {'/'.join(kinds)}")
+
+
+MAX_STEPS = 10_000_000     # the result array holds every step in memory
+
+
+def run_steps(revolutions: float, step_deg: float) -> int:
+    """Communication steps of a run of ``revolutions`` at ``step_deg``; ConfigError unless at least one
+    and at most MAX_STEPS."""
+    if not (isinstance(revolutions, (int, float)) and not isinstance(revolutions, bool)
+            and math.isfinite(revolutions) and revolutions > 0):
+        raise ConfigError(f"run length {revolutions!r} rev: must be a finite number of revolutions above 0")
+    n = int(round(revolutions * 360.0 / step_deg))
+    if n < 1:
+        raise ConfigError(f"run length {revolutions:g} rev at {step_deg:g} deg steps is less than one step: "
+                          f"give at least {step_deg / 360.0:.3g} rev")
+    if n > MAX_STEPS:
+        raise ConfigError(f"run length {revolutions:g} rev at {step_deg:g} deg steps is {n} steps: at most "
+                          f"{MAX_STEPS} steps ({MAX_STEPS * step_deg / 360.0:.6g} rev) are recorded in one run")
+    return n
 
 
 def check_step(step_deg: float) -> None:
@@ -117,6 +144,10 @@ def parse_system(data: dict[str, Any], path: Path | None = None) -> SystemSpec:
         raise ConfigError(f"{where}: unknown table [{unknown[0]}]; allowed: [system], [components.NAME], [wiring], [output]")
     settings = validate(data.get("system", {}), SYSTEM_SCHEMA, f"{where} [system]")
     check_step(settings["step_deg"])
+    try:
+        run_steps(settings["stop_revolutions"], settings["step_deg"])
+    except ConfigError as exc:
+        raise ConfigError(f"{where} [system] stop_revolutions: {exc}") from None
     comps_raw = data.get("components", {})
     if not comps_raw:
         raise ConfigError(f"{where}: no [components.NAME] table")
@@ -125,8 +156,12 @@ def parse_system(data: dict[str, Any], path: Path | None = None) -> SystemSpec:
         if not re.fullmatch(r"[A-Za-z_]\w*", name):
             raise ConfigError(f"{where} [components.{name}]: a component name must be an identifier")
         c = validate(raw, COMPONENT_SCHEMA, f"{where} [components.{name}]")
-        components[name] = ComponentSpec(name, c["model"], c["backend"], c["fmu"], dict(c["parameters"]),
-                                         dict(c["inputs"]))
+        parameters = check_parameters(c["model"], dict(c["parameters"]), f"{where} [components.{name}.parameters]")
+        if path is not None and isinstance(parameters.get("definition"), str):
+            parameters["definition"] = resolve_definition(parameters["definition"], path.parent,
+                                                          f"{where} [components.{name}.parameters]")
+        components[name] = ComponentSpec(name, c["model"], c["backend"], c["fmu"], parameters,
+                                         check_inputs(dict(c["inputs"]), f"{where} [components.{name}.inputs]"))
     wiring = validate(data.get("wiring", {}), {"connections": Field("list", [])}, f"{where} [wiring]")
     connections = []
     for text in wiring["connections"]:
@@ -144,6 +179,86 @@ def parse_system(data: dict[str, Any], path: Path | None = None) -> SystemSpec:
     if sorted(order) != sorted(components):
         raise ConfigError(f"{where} [system] order = {order!r}: must list each component once ({', '.join(components)})")
     return SystemSpec(path, settings, components, connections, output, order)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_numbers(value: Any) -> bool:
+    """A finite number or a (nested) list of them."""
+    if isinstance(value, list):
+        return bool(value) and all(_is_numbers(v) for v in value)
+    return _is_number(value)
+
+
+def parameter_kinds(model: str) -> dict[str, str]:
+    """Parameter name -> kind ("float", "int", "str", "bool", "numbers") of a component model, read from
+    its constructor's keyword defaults (a default of None marks a number or an array of numbers)."""
+    import importlib
+    import inspect
+
+    module, cls = MODELS[model]
+    try:
+        init = getattr(importlib.import_module(module), cls).__init__
+    except ModuleNotFoundError as exc:
+        raise ConfigError(f"component model {model!r} is not available in this installation ({exc})") from None
+    kinds = {}
+    for name, p in inspect.signature(init).parameters.items():
+        if name in ("self", "blades", "stations") or p.kind is not inspect.Parameter.KEYWORD_ONLY:
+            continue
+        d = p.default
+        kinds[name] = ("bool" if isinstance(d, bool) else "int" if isinstance(d, int) else
+                       "float" if isinstance(d, float) else "str" if isinstance(d, str) else "numbers")
+    return kinds
+
+
+_ALLOWED = {"float": "a finite number", "int": "an integer", "str": "a string", "bool": "true or false",
+            "numbers": "a finite number or a list of finite numbers"}
+_CHECKS = {"float": _is_number, "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+           "str": lambda v: isinstance(v, str), "bool": lambda v: isinstance(v, bool), "numbers": _is_numbers}
+
+
+def check_parameters(model: str, parameters: dict[str, Any], where: str) -> dict[str, Any]:
+    """Refuse unknown parameters and values of the wrong type (a string for a number, true for a
+    number, 8.0 for a count), naming the key, the value and what is allowed. Ranges are the model's
+    to check (its errors name them too)."""
+    kinds = parameter_kinds(model)
+    for key, value in parameters.items():
+        if key in ("blades", "stations"):
+            raise ConfigError(f"{where} {key} = {value!r}: the {key} count is a structural size; set it in "
+                              "[system] (it is fixed when an FMU is built)")
+        if key not in kinds:
+            raise ConfigError(f"{where}: unknown parameter {key!r} of a {model} component; parameters are "
+                              f"{', '.join(sorted(kinds))}")
+        if not _CHECKS[kinds[key]](value):
+            raise ConfigError(f"{where} {key} = {value!r}: must be {_ALLOWED[kinds[key]]}")
+    return parameters
+
+
+def check_inputs(inputs: dict[str, Any], where: str) -> dict[str, Any]:
+    """Constant inputs are finite real numbers (SI); anything else is refused, naming the key."""
+    for key, value in inputs.items():
+        if not _is_number(value):
+            raise ConfigError(f"{where} {key} = {value!r}: a constant input must be a finite number (SI units)")
+    return inputs
+
+
+def resolve_definition(value: str, system_dir: Path, where: str) -> str:
+    """A relative ``definition`` path is taken from the folder of the system file that names it; a name
+    of the shipped data (``uh60a/uh60a.toml``) stays as it is and the model finds it there."""
+    from fmus.common.config import data_dir
+
+    p = Path(value)
+    if p.is_absolute():
+        return value
+    beside = system_dir / p
+    if beside.is_file():
+        return str(beside.resolve())
+    if (data_dir() / p).is_file():
+        return value
+    raise ConfigError(f"{where} definition = {value!r}: no file {str(beside)!r} (a relative path is taken from "
+                      f"the folder of the system file) nor {str(data_dir() / p)!r} (the shipped data)")
 
 
 def load_system(path: str | Path) -> SystemSpec:

@@ -29,7 +29,7 @@ def _comments(path) -> dict:
 def test_inflow_command_writes_csv_and_png(tmp_path, capsys):
     out = tmp_path / "disk.csv"
     code = main(["inflow", "--model", "pitt-peters", "--ct", "0.0064", "--mu", "0.15", "--shaft-angle-deg", "-3",
-                 "--stations", "20", "--output", str(out), "--grid-radial", "6", "--grid-azimuth", "13"])
+                 "--stations", "20", "--out", str(out), "--grid-radial", "6", "--grid-azimuth", "13"])
     assert code == 0
     png = tmp_path / "disk.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -56,7 +56,7 @@ def test_inflow_command_peters_he_with_harmonic_loading(tmp_path):
     out = tmp_path / "ph.csv"
     plot = tmp_path / "map.png"
     code = main(["inflow", "--highest-harmonic", "4", "--mu", "0.2", "--shaft-angle-deg", "-4", "--harmonic", "1s=-0.3",
-                 "--stations", "16", "--output", str(out), "--plot", str(plot), "--grid-radial", "5", "--grid-azimuth", "9"])
+                 "--stations", "16", "--out", str(out), "--plot", str(plot), "--grid-radial", "5", "--grid-azimuth", "9"])
     assert code == 0 and plot.is_file()
     info = _comments(out)
     assert float(info["lambda1s"]) < 0.0 < float(info["lambda1c"])
@@ -70,7 +70,7 @@ def test_inflow_command_peters_he_with_harmonic_loading(tmp_path):
 ])
 def test_inflow_command_errors_leave_no_files(tmp_path, capsys, extra, message):
     out = tmp_path / "bad.csv"
-    code = main(["inflow", "--output", str(out), "--stations", "10"] + extra)
+    code = main(["inflow", "--out", str(out), "--stations", "10"] + extra)
     assert code == 1
     assert message in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
@@ -84,7 +84,7 @@ def test_inflow_command_failure_while_writing_leaves_no_files(tmp_path, monkeypa
         raise RuntimeError("plot backend unavailable")
 
     monkeypatch.setattr(command, "_plot", broken_plot)
-    code = main(["inflow", "--model", "uniform", "--stations", "8", "--output", str(tmp_path / "x.csv")])
+    code = main(["inflow", "--model", "uniform", "--stations", "8", "--out", str(tmp_path / "x.csv")])
     assert code == 1
     assert "plot backend unavailable" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []

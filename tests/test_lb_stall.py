@@ -16,7 +16,9 @@ def s809(sep, onset=None):
     a, cl, cd, cm = extend_full_circle(st[:, 0], st[:, 1], st[:, 2], st[:, 3])
     table = AirfoilTable(a, np.array([0.1]), cl, cd, cm)
     params = load_parameters(data_dir() / "airfoils" / "s809_unifi.toml")
-    return LBAirfoil(params.with_options(separation_point=sep, onset=onset), table)
+    # the Beddoes centre-of-pressure fit and Leishman's drag (the shipped file carries the table options the
+    # OSU loops are validated with; these tests check the model's own terms)
+    return LBAirfoil(params.with_options(separation_point=sep, moment="fit", drag="leishman", onset=onset), table)
 
 
 def slow_sweep(airfoil, alphas_deg, mach=0.1, speed=34.0, chord=0.457, rate_deg_per_semichord=5e-3, full=False):

@@ -91,8 +91,13 @@ def test_component_failure_names_component_and_time():
 
 
 def test_nan_input_is_refused():
+    """A NaN constant input is refused when the master is built, naming the input; a NaN reaching a
+    component at run time is refused by the component."""
     comps = {"i": InProcess("i", Integrator())}
-    m = Master(comps, [], ["i"], constant_inputs={"i": {"u[1]": float("nan")}})
+    with pytest.raises(ConfigError, match=r"u\[1\] = nan.*finite number"):
+        Master(comps, [], ["i"], constant_inputs={"i": {"u[1]": float("nan")}})
+    m = Master(comps, [], ["i"])
+    m.inputs["i"][0] = float("nan")
     with pytest.raises(ComponentError, match=r"u\[1\].*not finite"):
         m.run(0.0, 0.1, 1, [("i", "x[1]")], 27.0)
 

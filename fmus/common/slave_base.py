@@ -9,7 +9,8 @@ is here, once:
   per variable; see shared/references/fmi_toolchain.md, "Per-call cost");
 - parameters set by the host during initialisation are collected and the model is rebuilt with
   them in ``exit_initialization_mode`` (array parameters ``foo[i]`` map to keyword ``foo``);
-- every exception inside the FMI calls is caught, logged through the FMI logger with its
+- every exception inside the FMI calls is caught, logged through the FMI logger (and, as one line, through
+  Python's logging, which pythonfmu 0.7 hosts without FMI logging still show) with its
   message, and turned into a non-fatal status (pythonfmu maps a ``False`` return of ``do_step``
   to fmi2Discard; an escaped exception would be fmi2Fatal, after which hosts tend to crash);
   NaN or infinite inputs are refused the same way;
@@ -31,6 +32,7 @@ subclass with ``structural_sizes = {...}``.
 from __future__ import annotations
 
 import ctypes
+import logging
 import re
 import sys
 import traceback
@@ -44,6 +46,10 @@ from pythonfmu.variables import Integer, Real, String
 from .config import use_fmu_resources
 from .state_format import MAX_TEXT_BYTES, StateError, StateField, StateFormatError, check_state, decode_state, \
     encode_state, field
+
+# Python-level log of the FMUs' failures (one line each); hosts that read the FMI log silence it
+# (orchestrator/components.py).
+_PYTHON_LOG = logging.getLogger("helicosim.fmu")
 
 _ARRAY_NAME = re.compile(r"^(?P<base>[A-Za-z_][\w.]*)\[(?P<index>[\d,]+)\]$")
 
@@ -186,6 +192,10 @@ class ModelSlave(Fmi2Slave):
     def _fail(self, where: str, exc: BaseException) -> bool:
         self._failure = f"{where}: {type(exc).__name__}: {exc}"
         self.log(self._failure, Fmi2Status.error)
+        # pythonfmu 0.7's wrapper forwards FMI log messages only to hosts that instantiate with
+        # loggingOn (fmpy.simulate_fmu does not by default, and then ends the run early with no
+        # word); Python's logging reaches stderr in any Python host that configured nothing
+        _PYTHON_LOG.error("FMU %s refuses to go on: %s", self.instance_name, self._failure)
         self.log(traceback.format_exc(), Fmi2Status.error, "logAll")
         return False
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +54,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output CSV: t_s, alpha_deg, cn, cc, cm, cl, cd")
     p.add_argument("--plot", help="PNG of cn, cm, cl, cd against alpha with the static polar")
     p.add_argument("--separation-point", choices=("fit", "table"),
-                   help="override the parameter file's choice of static separation point")
+                   help="override the parameter file's static separation point: Beddoes fit or from the table")
+    p.add_argument("--moment", choices=("fit", "table"),
+                   help="override the parameter file's centre of pressure: K0..K2 fit or from the table's cm")
+    p.add_argument("--drag", choices=("leishman", "table"),
+                   help="override the parameter file's drag: Leishman's or the table's cd plus the L-B increment")
     p.add_argument("--no-shed-wake", action="store_true", help="remove the circulatory (shed-wake) lags")
 
 
@@ -82,23 +84,11 @@ def simulate(table, params, chord, speed, mach, mean_deg, amp_deg, k, cycles, st
     return out
 
 
-def _atomic_target(path: Path):
-    fd, tmp = tempfile.mkstemp(dir=str(path.parent), prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    return tmp
-
-
 def write_csv(path: Path, data: np.ndarray) -> None:
-    tmp = _atomic_target(path)
-    try:
-        with open(tmp, "w") as fh:
-            fh.write("t_s,alpha_deg,cn,cc,cm,cl,cd\n")
-            for row in data:
-                fh.write(",".join(f"{v:.8g}" for v in row) + "\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    from orchestrator.results import write_text_atomic
+
+    lines = ["t_s,alpha_deg,cn,cc,cm,cl,cd"] + [",".join(f"{v:.8g}" for v in row) for row in data]
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def write_plot(path: Path, data: np.ndarray, table, mach: float, title: str) -> None:
@@ -122,14 +112,12 @@ def write_plot(path: Path, data: np.ndarray, table, mach: float, title: str) -> 
     axes[0, 0].legend()
     fig.suptitle(title)
     fig.tight_layout()
-    tmp = _atomic_target(path)
+    from orchestrator.results import write_atomic_via
+
     try:
-        fig.savefig(tmp, format="png", dpi=100)
-        os.replace(tmp, path)
+        write_atomic_via(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def run(args) -> int:
@@ -138,15 +126,14 @@ def run(args) -> int:
 
     if not args.mach < 0.95:
         raise ValueError(f"--mach {args.mach:g}: must be below 0.95")
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise ValueError(f"--out {args.out}: folder {str(out.parent)!r} does not exist")
-    if args.plot and not Path(args.plot).parent.is_dir():
-        raise ValueError(f"--plot {args.plot}: folder does not exist")
+    from orchestrator.results import check_writable
+
+    out = check_writable(args.out, "--out")
+    if args.plot:
+        check_writable(args.plot, "--plot")
     table = load_airfoil_table(args.polar)
     params = load_parameters(args.params)
-    if args.separation_point:
-        params = params.with_options(separation_point=args.separation_point)
+    params = params.with_options(separation_point=args.separation_point, moment=args.moment, drag=args.drag)
     data = simulate(table, params, args.chord, args.speed, args.mach, args.alpha_mean, args.alpha_amp,
                     args.reduced_frequency, args.cycles, args.steps_per_cycle, shed_wake=not args.no_shed_wake)
     write_csv(out, data)

@@ -13,9 +13,7 @@ and as a PNG disk map. Both files are written completely or not at all.
 from __future__ import annotations
 
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +55,7 @@ def add_arguments(p) -> None:
                    help="converged when the once-per-rev states change by less than tol * max|state| (default: %(default)s)")
     p.add_argument("--grid-radial", type=int, default=21, help="radial grid points of the output, r/R = 0..1 (default: %(default)s)")
     p.add_argument("--grid-azimuth", type=int, default=73, help="azimuth grid points of the output, 0..360 deg (default: %(default)s)")
-    p.add_argument("--output", required=True, help="CSV file to write")
+    p.add_argument("--out", required=True, help="CSV file to write")
     p.add_argument("--plot", default=None, help="PNG disk map to write (default: the CSV path with .png)")
 
 
@@ -202,32 +200,18 @@ def _plot(args, res: dict, path: Path) -> None:
 
 
 def run(args) -> int:
-    csv_path = Path(args.output)
-    png_path = Path(args.plot) if args.plot else csv_path.with_suffix(".png")
-    for p in (csv_path, png_path):
-        if not p.parent.is_dir():
-            raise FileNotFoundError(f"output folder {str(p.parent)!r} does not exist")
+    from orchestrator.results import check_writable, write_all_atomic
+
+    csv_path = check_writable(args.out, "--out")
+    png_path = check_writable(args.plot if args.plot else csv_path.with_suffix(".png"), "--plot")
     res = steady_inflow(args)
-    temps = []
-    try:
-        fd, tmp_csv = tempfile.mkstemp(prefix=".inflow-", suffix=".csv", dir=csv_path.parent)
-        temps.append(tmp_csv)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(_csv_text(args, res))
-        fd, tmp_png = tempfile.mkstemp(prefix=".inflow-", suffix=".png", dir=png_path.parent)
-        os.close(fd)
-        temps.append(tmp_png)
-        _plot(args, res, Path(tmp_png))
-        umask = os.umask(0)
-        os.umask(umask)
-        for t in temps:  # mkstemp creates 0600 files; give them the usual permissions
-            os.chmod(t, 0o666 & ~umask)
-        os.replace(tmp_csv, csv_path)
-        os.replace(tmp_png, png_path)
-        temps.clear()
-    finally:
-        for t in temps:
-            Path(t).unlink(missing_ok=True)
+    text = _csv_text(args, res)
+
+    def write_csv(tmp: str) -> None:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+
+    write_all_atomic([(csv_path, write_csv), (png_path, lambda tmp: _plot(args, res, Path(tmp)))])
     print(f"{csv_path} {png_path}: lambda0 = {res['lambda0']:.6f}, lambda1c = {res['lambda1c']:.6f}, "
           f"lambda1s = {res['lambda1s']:.6f}, chi = {math.degrees(res['chi']):.2f} deg "
           f"(converged after {res['revs']} revs)", file=sys.stdout)

@@ -12,8 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -73,11 +71,12 @@ def run(args) -> int:
     if omega is None:
         raise ValueError(f"no rotor speed: give --omega RAD_S or rotor_speed in {args.blade!r} [blade]")
     if args.fan_plot is not None:
+        from orchestrator.results import check_writable
+
         out = Path(args.fan_plot)
         if out.suffix.lower() != ".png":
             raise ValueError(f"--fan-plot {args.fan_plot!r}: must be a .png file name")
-        if not out.parent.resolve().is_dir():
-            raise ValueError(f"--fan-plot {args.fan_plot!r}: folder {str(out.parent)!r} does not exist")
+        check_writable(out, "--fan-plot")
     res = rotating_modes(ElasticBlade(definition, omega), args.modes)
     table1 = _table1() if args.compare_table1 else None
     lab = res.by_label()
@@ -107,14 +106,9 @@ def run(args) -> int:
     if args.fan_plot is not None:
         speeds = np.linspace(0.0, 1.1 * omega, args.fan_points)
         fan = fan_plot_sweep(definition, speeds, n_modes=min(args.modes, 10))
-        fd, tmp = tempfile.mkstemp(suffix=".png", dir=str(out.parent.resolve()))
-        os.close(fd)
-        try:
-            draw_fan_plot(fan, tmp, omega)
-            os.replace(tmp, out)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        from orchestrator.results import write_atomic_via
+
+        write_atomic_via(out, lambda tmp: draw_fan_plot(fan, tmp, omega))
         if not args.json:
             print(f"fan plot: {out}")
     return 0

@@ -26,7 +26,10 @@ def run(args) -> int:
     from orchestrator.commands.run import load_with_step
     from orchestrator.ssp import write_ssp
 
+    from orchestrator.results import check_writable
+
     path, spec = load_with_step(args.system, args.step_deg)
+    check_writable(args.out or f"{path.stem}.ssp", "--out")
     say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     out = write_ssp(spec, args.out or f"{path.stem}.ssp", args.fmu_dir, progress=say)
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KiB)")

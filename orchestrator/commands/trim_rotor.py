@@ -42,7 +42,12 @@ def run(args) -> int:
     from orchestrator.results import write_csv_atomic
     from orchestrator.rotor_trim import trim_isolated_rotor
 
+    from orchestrator.results import check_writable
+
     _, spec = load_with_step(args.system, args.step_deg)
+    check_writable(args.out, "--out")
+    if args.plot:
+        check_writable(args.plot, "--plot")
     rotors = [n for n, c in spec.components.items() if c.model == "rotor"]
     if len(rotors) != 1:
         raise ValueError(f"system {args.system}: trim-rotor needs exactly one rotor component, found {len(rotors)}")
