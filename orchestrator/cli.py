@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         parser.print_help()
         return 2
+    from .interrupts import Terminated, install
+
+    restore_signals = install(sigterm=True)
     try:
         return int(runners[args.command](args) or 0)
     except BrokenPipeError:  # output piped into a program that stopped reading (e.g. head)
@@ -61,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"helicosim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"helicosim {args.command}: terminated", file=sys.stderr)
+        return 143
     except Exception as exc:  # one line for the user; the traceback with HELICOSIM_DEBUG=1
         import os
 
@@ -68,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"helicosim {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        restore_signals()
 
 
 if __name__ == "__main__":

@@ -16,13 +16,13 @@ import ctypes
 import logging
 import os
 import shutil
-import signal
 import tempfile
-import threading
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .interrupts import fmu_call, install as install_interrupts
 
 
 # The FMUs also report a failure through Python's logging (pythonfmu drops FMI log messages for
@@ -70,48 +70,6 @@ def _extracted(path: Path) -> str:
     return _EXTRACTED[key]
 
 
-# Ctrl-C while an FMU call runs: Python delivers the KeyboardInterrupt inside the FMU's own Python
-# code, which pythonfmu's wrapper turns into fmi2Fatal (the instance is lost, the run reports an FMU
-# failure). While an FMU call is under way the SIGINT handler only notes the interrupt; it is raised
-# when the call has returned, so the FMU path stops like the in-process one (KeyboardInterrupt, the
-# instances intact and terminated normally, no result written).
-_fmu_calls = 0
-_interrupt_pending = False
-
-
-def _sigint(signum, frame) -> None:
-    global _interrupt_pending
-    if _fmu_calls:
-        _interrupt_pending = True
-    else:
-        raise KeyboardInterrupt
-
-
-def _guard_interrupts() -> None:
-    """Install the deferring SIGINT handler (main thread, only over Python's default handler)."""
-    if threading.current_thread() is threading.main_thread() \
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _sigint)
-
-
-class _FmuCall:
-    """Context of one call into an FMU: an interrupt during it is raised after it."""
-
-    def __enter__(self):
-        global _fmu_calls
-        _fmu_calls += 1
-
-    def __exit__(self, *exc):
-        global _fmu_calls, _interrupt_pending
-        _fmu_calls -= 1
-        if not _fmu_calls and _interrupt_pending:
-            _interrupt_pending = False
-            if exc[0] is None:
-                raise KeyboardInterrupt
-        return False
-
-
-_FMU_CALL = _FmuCall()
 
 
 @atexit.register
@@ -222,8 +180,8 @@ class FmuComponent:
             addLoggerProxy(ctypes.byref(self._callbacks))  # formats the C variadic message
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip_dir,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-            _guard_interrupts()
-            with _FMU_CALL:
+            install_interrupts()        # Ctrl-C during an FMU call stops the run, not the FMU
+            with fmu_call:
                 fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
             self._fmu = fmu
             self._call("setupExperiment", lambda: fmu.setupExperiment(startTime=start_time))
@@ -267,7 +225,7 @@ class FmuComponent:
         from fmpy.fmi1 import FMICallException
 
         try:
-            with _FMU_CALL:
+            with fmu_call:
                 return fn()
         except FMICallException as exc:
             raise ComponentError(f"{self.name}: {what} returned status {exc.status}: {self._reason()}") from None
@@ -344,7 +302,7 @@ class FmuComponent:
     def terminate(self) -> None:
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
-            with _FMU_CALL:
+            with fmu_call:
                 try:
                     fmu.terminate()
                 except Exception:

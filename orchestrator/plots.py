@@ -27,16 +27,18 @@ def signal_groups(names: Sequence[str]) -> list[tuple[str, list[int]]]:
     return list(groups.items())
 
 
-def periodicity(data: np.ndarray, steps_per_revolution: int) -> float | None:
-    """Largest change between the last two revolutions of any recorded signal, relative to its range
-    over the last revolution (None with fewer than two revolutions)."""
+def periodicity(data: np.ndarray, steps_per_revolution: int) -> tuple[float, int] | None:
+    """Largest change between the last two revolutions of any recorded signal, relative to the larger
+    of its range and its magnitude over the last revolution, and the column where it is (None with
+    fewer than two revolutions)."""
     n = steps_per_revolution
     if data.shape[0] < 2 * n + 1 or data.shape[1] <= 2:
         return None
     last, before = data[-n:, 2:], data[-2 * n:-n, 2:]
-    scale = np.ptp(last, axis=0)
-    scale = np.where(scale > 0, scale, np.maximum(np.abs(last).max(axis=0), 1e-300))
-    return float(np.max(np.max(np.abs(last - before), axis=0) / scale))
+    scale = np.maximum(np.maximum(np.ptp(last, axis=0), np.abs(last).max(axis=0)), 1e-300)
+    change = np.max(np.abs(last - before), axis=0) / scale
+    j = int(np.argmax(change))
+    return float(change[j]), 2 + j
 
 
 def plot_run(names: Sequence[str], units: Sequence[str], data: np.ndarray, path: str | Path, title: str = "",
@@ -58,9 +60,10 @@ def plot_run(names: Sequence[str], units: Sequence[str], data: np.ndarray, path:
         n_rev = (data.shape[0] - 1) // spr
         first = data.shape[0] - 1 - n_rev * spr          # whole revolutions, ending at the last row
         revs = [slice(first + k * spr, first + (k + 1) * spr + 1) for k in range(n_rev)]
-        change = periodicity(data, spr)
-        if change is not None:
-            note = (f"the last two revolutions differ by {100 * change:.2g} % of the signal range"
+        found = periodicity(data, spr)
+        if found is not None:
+            change, j = found
+            note = (f"the last two revolutions differ by up to {100 * change:.2g} % ({names[j]})"
                     + ("" if change < 0.01 else ": not periodic yet, run more revolutions"))
     for ax, (group, cols) in zip(axes.flat, groups):
         for c_index, j in enumerate(cols):

@@ -10,7 +10,8 @@ What is written:
   FMU's causality, ``ssc:Real`` etc. from its type);
 - the system's wiring with every ``*`` expanded against the FMUs' variables, one ``ssd:Connection``
   per scalar signal (as ``orchestrator.master.Master`` expands them);
-- per component an inline ``ssd:ParameterBinding``: the system's parameters (after the rotor and
+- per component an inline ``ssd:ParameterBinding`` (every component's set named ``initialValues``,
+  so that a host applying one named set applies them all): the system's parameters (after the rotor and
   inflow have been given the same station radii, radius, speed and density, as for a run; lists
   become the indexed scalars ``station_r[1]``, ...) and its constant inputs (start values);
 - ``ssd:DefaultExperiment`` with the run's start and stop time, and an annotation
@@ -21,7 +22,8 @@ The FMUs are the ones a run would use (built on demand with the system's blade a
 every component's model is built once in-process first, so that parameters a run would refuse are
 refused here with the same message, and every value is checked against its FMI type; the package is
 written to a temporary file and moved into place, so a failed export leaves nothing. Readers: libcosim
-applies the parameter bindings (tested); fmpy 0.3.32's ``simulate_ssp`` ignores them.
+applies the parameter bindings (tested); ecos (ecospy 0.7.2) applies them only as the named set given
+to ``init(parameter_set="initialValues")``; fmpy 0.3.32's ``simulate_ssp`` ignores them.
 """
 from __future__ import annotations
 
@@ -50,6 +52,12 @@ def _variables(fmu: Path) -> list[Any]:
     from fmpy import read_model_description
 
     return read_model_description(str(fmu)).modelVariables
+
+
+# Every component's values form one parameter set of this name: hosts that apply SSP values as a
+# named set chosen at initialisation (ecos: ``init(parameter_set=...)``, one name for all
+# components) can then apply all of them; hosts that apply every binding (libcosim) are unaffected.
+SHARED_PARAMETER_SET = "initialValues"
 
 
 def _scalar_values(values: dict[str, Any], variables: dict[str, Any], what: str) -> list[tuple[str, Any]]:
@@ -137,13 +145,14 @@ def system_structure(spec: SystemSpec, fmus: dict[str, Path], name: str = "helic
                     for n, v in _scalar_values(c.inputs, variables[comp], f"[components.{comp}.inputs]")])
         if pairs:
             bindings = ET.SubElement(el, _q(SSD_NS, "ParameterBindings"))
-            binding = ET.SubElement(bindings, _q(SSD_NS, "ParameterBinding"))
-            values = ET.SubElement(binding, _q(SSD_NS, "ParameterValues"))
-            pset = ET.SubElement(values, _q(SSV_NS, "ParameterSet"), {"version": "1.0", "name": f"{comp}_values"})
-            params = ET.SubElement(pset, _q(SSV_NS, "Parameters"))
-            for vname, value, where in pairs:
-                p = ET.SubElement(params, _q(SSV_NS, "Parameter"), {"name": vname})
-                _value_element(p, variables[comp][vname], value, where)
+            for set_name in (f"{comp}_values", SHARED_PARAMETER_SET):
+                binding = ET.SubElement(bindings, _q(SSD_NS, "ParameterBinding"))
+                values = ET.SubElement(binding, _q(SSD_NS, "ParameterValues"))
+                pset = ET.SubElement(values, _q(SSV_NS, "ParameterSet"), {"version": "1.0", "name": set_name})
+                params = ET.SubElement(pset, _q(SSV_NS, "Parameters"))
+                for vname, value, where in pairs:
+                    p = ET.SubElement(params, _q(SSV_NS, "Parameter"), {"name": vname})
+                    _value_element(p, variables[comp][vname], value, where)
     connections = ET.SubElement(system, _q(SSD_NS, "Connections"))
     outputs = {n: [k for k, v in vs.items() if v.causality == "output"] for n, vs in variables.items()}
     inputs = {n: [k for k, v in vs.items() if v.causality == "input"] for n, vs in variables.items()}
