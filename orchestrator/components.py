@@ -263,6 +263,9 @@ class FmuComponent:
         """Initialisation happened at load (parameters must be known then)."""
 
     def set_inputs(self, u: np.ndarray) -> None:
+        u = np.asarray(u, dtype=float)
+        if u.shape != (self._n_in,):
+            raise ComponentError(f"{self.name}: inputs: expected {self._n_in} values, got shape {u.shape}")
         if self._n_in:
             self._in_values[: self._n_in] = u
             self._call("setReal(inputs)",

@@ -120,12 +120,13 @@ def run_steps(revolutions: float, step_deg: float) -> int:
     if not (isinstance(revolutions, (int, float)) and not isinstance(revolutions, bool)
             and math.isfinite(revolutions) and revolutions > 0):
         raise ConfigError(f"run length {revolutions!r} rev: must be a finite number of revolutions above 0")
-    n = int(round(revolutions * 360.0 / step_deg))
+    steps = revolutions * 360.0 / step_deg
+    n = int(round(steps)) if math.isfinite(steps) else MAX_STEPS + 1
     if n < 1:
         raise ConfigError(f"run length {revolutions:g} rev at {step_deg:g} deg steps is less than one step: "
                           f"give at least {step_deg / 360.0:.3g} rev")
     if n > MAX_STEPS:
-        raise ConfigError(f"run length {revolutions:g} rev at {step_deg:g} deg steps is {n} steps: at most "
+        raise ConfigError(f"run length {revolutions:g} rev at {step_deg:g} deg steps is {steps:.4g} steps: at most "
                           f"{MAX_STEPS} steps ({MAX_STEPS * step_deg / 360.0:.6g} rev) are recorded in one run")
     return n
 
@@ -175,6 +176,10 @@ def parse_system(data: dict[str, Any], path: Path | None = None) -> SystemSpec:
                                   f"name ({', '.join(components)}) and a dot")
         connections.append((src, dst))
     output = validate(data.get("output", {}), OUTPUT_SCHEMA, f"{where} [output]")
+    for key, items in (("[system] order", settings["order"] or []), ("[output] record", output["record"])):
+        bad = [x for x in items if not isinstance(x, str)]
+        if bad:
+            raise ConfigError(f"{where} {key} = {items!r}: every entry must be a string (not {bad[0]!r})")
     order = settings["order"] or list(components)
     if sorted(order) != sorted(components):
         raise ConfigError(f"{where} [system] order = {order!r}: must list each component once ({', '.join(components)})")
@@ -269,6 +274,10 @@ def load_system(path: str | Path) -> SystemSpec:
 def expand_connection(src: str, dst: str, outputs: dict[str, list[str]], inputs: dict[str, list[str]]) \
         -> list[tuple[str, str, str, str]]:
     """Expand wildcards: returns (src_comp, src_var, dst_comp, dst_var) tuples."""
+    for end, known in ((src, outputs), (dst, inputs)):
+        if not isinstance(end, str) or "." not in end or end.split(".", 1)[0] not in known:
+            raise ConfigError(f"connection {src!r} -> {dst!r}: {end!r} must be 'component.variable' with a "
+                              f"component of {', '.join(known)}")
     src_comp, src_pat = src.split(".", 1)
     dst_comp, dst_pat = dst.split(".", 1)
 

@@ -78,6 +78,8 @@ def _positive(name: str, value, unit: str) -> float:
     return float(value)
 
 
+MAX_STEP_AZIMUTH = 2.0 * math.pi   # rad of blade travel in one step: one revolution
+
 class InflowModel(ComponentModel):
     """Inflow over the main-rotor disk from the blade section loads (see the module docstring)."""
 
@@ -234,6 +236,11 @@ class InflowModel(ComponentModel):
             self._x_c, self._x_s = self._solver.rotate(self._x_c, self._x_s, turn)
             self._psi_wind = psi_wind
         dpsi = self.rotor_speed * h
+        if dpsi > MAX_STEP_AZIMUTH:
+            # the sub-step count grows with the azimuth advance (memory and time with it)
+            raise StepError(f"InflowModel.step at t = {t} s: h = {h!r} s at rotor_speed = {self.rotor_speed!r} rad/s "
+                            f"turns the blades {math.degrees(dpsi):.6g} deg in one step; at most "
+                            f"{math.degrees(MAX_STEP_AZIMUTH):g} deg (one revolution)")
         x_c, x_s, lam, chi = self._solver.advance(
             self._x_c, self._x_s, self._lambda_mean, self._loads * self._load_scale,
             self._psi - self._psi_wind, mu, lambda_free, dpsi)
