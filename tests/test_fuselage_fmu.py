@@ -74,7 +74,7 @@ def test_nan_input_is_an_error_status(fuselage_fmu):
 
 def test_runs_in_libcosimpy(fuselage_fmu):
     """A second FMI host: libcosim (C++) loads the FMU and steps it like fmpy does."""
-    lc = pytest.importorskip("libcosimpy", reason="libcosimpy is not installable on this machine")
+    lc = pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install '.[test]' installs it)")
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave

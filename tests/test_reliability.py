@@ -401,3 +401,53 @@ def test_interrupt_stops_cleanly_on_both_back_ends(tmp_path, fuselage_fmu, backe
     assert "status" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fuselage_only.toml", "tmp"]
     assert list(tmp.iterdir()) == []
+
+
+# --- found by the fuzz tests (tests/test_fuzz.py) ------------------------------------------------------
+def test_inflow_step_of_more_than_a_revolution_is_refused():
+    """rotor_speed = 3e9 rad/s with a 1.3 ms step allocated gigabytes of sub-steps (the process was
+    killed); a step that turns the blades more than one revolution is refused, naming h and the speed."""
+    from fmus.common.component import StepError
+    from fmus.inflow.model import InflowModel
+
+    model = InflowModel(blades=2, stations=4, rotor_speed=3.0e9)
+    model.initialize(0.0)
+    model.set_inputs(model.input_starts())
+    with pytest.raises(StepError, match=r"rotor_speed = 3000000000.0 rad/s turns the blades .* at most 360 deg"):
+        model.step(0.0, math.radians(2.0) / 27.0)
+
+
+def test_wrong_number_of_fmu_inputs_is_a_clear_error(fuselage_fmu):
+    from orchestrator.components import ComponentError, FmuComponent
+
+    comp = FmuComponent("fus", fuselage_fmu, {"mode": "prescribed"})
+    try:
+        n = len(comp.input_names)
+        for size in (0, n - 1, n + 1):
+            with pytest.raises(ComponentError, match=rf"fus: inputs: expected {n} values, got shape \({size},\)"):
+                comp.set_inputs(np.zeros(size))
+        comp.set_inputs(comp.input_starts)            # and the instance still works
+        comp.step(0.0, 1e-3)
+        assert np.all(np.isfinite(comp.outputs()))
+    finally:
+        comp.terminate()
+
+
+@pytest.mark.parametrize("doc, message", [
+    ({"system": {"order": [1, "a"]}, "components": {"a": {"model": "fuselage"}}}, r"order = \[1, 'a'\]: every entry"),
+    ({"components": {"a": {"model": "fuselage"}}, "output": {"record": [1]}}, r"record = \[1\]: every entry"),
+    ({"system": {"stop_revolutions": 1e300, "step_deg": 1e-300}, "components": {"a": {"model": "fuselage"}}},
+     r"stop_revolutions: .* at most 10000000 steps"),
+])
+def test_malformed_descriptions_found_by_fuzzing_are_refused(doc, message):
+    with pytest.raises(ConfigError, match=message):
+        parse_system(doc)
+
+
+def test_master_refuses_a_connection_end_without_a_component():
+    from orchestrator.components import InProcess
+    from orchestrator.master import Master
+    from tests.toy_models import Integrator
+
+    with pytest.raises(ConfigError, match=r"'a' must be 'component.variable' with a component of i"):
+        Master({"i": InProcess("i", Integrator())}, [("a", "i.u[1]")], ["i"])

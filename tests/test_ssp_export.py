@@ -50,7 +50,7 @@ def test_package_is_valid_ssp_and_holds_every_connection(package):
 
 
 def test_libcosim_runs_the_package_like_the_master(package):
-    pytest.importorskip("libcosimpy", reason="libcosimpy is not installable on this machine")
+    pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (pip install '.[test]' installs it)")
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
 
