@@ -144,3 +144,61 @@ def test_command_line(package, tmp_path, capsys):
     bad = tmp_path / "bad.ssp"
     assert main(["ssp", SYSTEM, "--out", str(bad), "--fmu-dir", str(fmu_dir), "--step-deg", "5"]) != 0
     assert "step_deg = 5.0" in capsys.readouterr().err and not bad.exists()
+
+
+def _parameter_sets(path):
+    """{set name: {component: {parameter: value text}}} of a package's inline parameter bindings."""
+    import xml.etree.ElementTree as ET
+
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    sets = {}
+    for comp in root.iter():
+        if comp.tag.endswith("}Component"):
+            for pset in comp.iter():
+                if pset.tag.endswith("}ParameterSet"):
+                    values = {p.get("name"): next(iter(p)).get("value") for p in pset.iter() if p.tag.endswith("}Parameter")}
+                    sets.setdefault(pset.get("name"), {})[comp.get("name")] = values
+    return sets
+
+
+def test_every_component_value_is_also_in_the_shared_set(package):
+    """ecos applies one named parameter set chosen at initialisation: the set ``initialValues`` holds
+    every component's values (the same as its own set), so that one name applies them all."""
+    path, _ = package
+    sets = _parameter_sets(path)
+    shared = sets["initialValues"]
+    own = {comp: values for name, by_comp in sets.items() if name != "initialValues" for comp, values in by_comp.items()}
+    assert shared == own and set(shared) == {"fuselage", "inflow", "rotor"}
+    assert shared["rotor"]["theta0"] == "0.14"
+
+
+def test_ecos_runs_the_package_like_the_master(package):
+    """Where ecospy is installed (it needs libtbb12 and executable bundled binaries): ecos with the
+    ``initialValues`` set against the master with ``algorithm = "jacobi"``. Tolerance 1e-6 relative:
+    both it and libcosim differ from the master by up to 5e-7 in the rotor outputs (blade Newton
+    iterations converged to 1e-7)."""
+    pytest.importorskip("ecospy", reason="ecospy is not installed (optional third FMI host)")
+    from ecospy.EcosSimulation import EcosSimulation
+
+    path, fmu_dir = package
+    spec = load_system(resolve_system(SYSTEM))
+    h = spec.step_time
+    sim = EcosSimulation(step_size=h, ssp_path=str(path))
+    sim.init(parameter_set="initialValues")
+    spec.settings["algorithm"] = "jacobi"
+    master = build_master(spec, fmu_dir=fmu_dir)
+    checked = {"rotor": ["hub.F[3]", "CT", "tip.flap", "Ln[1,6]"], "inflow": ["lambda0", "lambda_i[2,9]"]}
+    try:
+        for k in range(6):
+            sim.step(1)
+            master.do_step(k * h, h)
+            for comp, names in checked.items():
+                out = master.components[comp].output_names
+                ours = [master.outputs[comp][out.index(n)] for n in names]
+                theirs = [sim.get_real(f"{comp}::{n}") for n in names]
+                np.testing.assert_allclose(theirs, ours, rtol=1e-6, atol=1e-9 * max(1.0, np.max(np.abs(ours))),
+                                           err_msg=f"step {k + 1}, {comp}")
+    finally:
+        sim.terminate()
+        master.terminate()
