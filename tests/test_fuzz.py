@@ -232,6 +232,7 @@ def input_vector(draw, n):
     return np.array(base, dtype=float)
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")     # the models overflow on 1e308 inputs, then refuse
 @pytest.mark.parametrize("model", ["inflow", "fuselage"])
 @given(data=st.data())
 @budget(40)
