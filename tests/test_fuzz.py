@@ -8,7 +8,8 @@ a finite result, never a crash, a hang or a silent NaN.
   ``ConfigError``, and a built one steps to finite outputs or stops with a ``ComponentError``;
 - component parameters: random values for the fuselage, inflow and (small) rotor models: a
   ``ValueError`` naming the parameter (``ParameterError``/``ConfigError``), or a model whose outputs
-  stay finite over a few steps unless a step is refused with an error;
+  stay finite over a few steps unless a step is refused with an error; the same for random step
+  sizes (NaN, negative, 1e-12 to 1e300 s), within a deadline;
 - FMU inputs through fmpy: random input vectors with NaN, inf, huge values and wrong sizes into the
   inflow and fuselage FMUs: a ``ComponentError`` carrying the FMU's reason, or finite outputs;
 - a run killed (SIGKILL) or stopped (SIGTERM) at a random moment: the result file is absent or
@@ -209,6 +210,20 @@ def test_rotor_parameters_build_or_refuse(parameters):
     parameters.setdefault("blade_elements", 4)
     parameters.setdefault("blade_basis", "rigid")
     build_and_step("rotor", parameters, {"blades": 2, "stations": 4}, lambda n, start: start, 2, H)
+
+
+step_sizes = st.one_of(st.floats(1e-12, 1e7), st.sampled_from([math.nan, math.inf, -1.0, 0.0, 5e-324, 1e300]))
+
+
+@pytest.mark.parametrize("model, sizes, parameters", [
+    ("fuselage", {}, {"mode": "free", "airspeed": 40.0}), ("fuselage", {}, {"mode": "prescribed"}),
+    ("inflow", {"blades": 2, "stations": 4}, {}),
+])
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")     # a 5e-324 s step overflows, then is refused
+@given(h=step_sizes)
+@budget(25, deadline_ms=20000)      # a step that runs for hours fails by the deadline
+def test_step_sizes_end_in_an_error_or_a_finite_result(model, sizes, parameters, h):
+    build_and_step(model, parameters, sizes, lambda n, start: start, 2, h)
 
 
 # --- FMU inputs through fmpy -------------------------------------------------------------------------

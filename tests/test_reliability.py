@@ -451,3 +451,23 @@ def test_master_refuses_a_connection_end_without_a_component():
 
     with pytest.raises(ConfigError, match=r"'a' must be 'component.variable' with a component of i"):
         Master({"i": InProcess("i", Integrator())}, [("a", "i.u[1]")], ["i"])
+
+
+def test_fuselage_refuses_a_step_that_would_run_for_hours():
+    """A host's doStep of 1e4 s ran 5 million RK4 sub-steps (no answer for over a minute); such a step
+    is refused at once, naming h and max_substep. Run in a child process so that the old behaviour
+    fails the test by its time limit instead of hanging the suite."""
+    script = textwrap.dedent("""\
+        from fmus.common.component import StepError
+        from fmus.fuselage.model import FuselageModel
+        m = FuselageModel(mode="free", airspeed=40.0)
+        m.initialize(0.0)
+        m.set_inputs(m.input_starts())
+        try:
+            m.step(0.0, 1e4)
+        except StepError as exc:
+            print(exc)
+        """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert "h = 10000.0 s needs 5000000 sub-steps of at most max_substep = 0.002 s" in done.stdout, done.stderr

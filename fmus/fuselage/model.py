@@ -77,6 +77,9 @@ REAL_PARAMETERS: dict[str, tuple[str, str, float, float]] = {
 }
 
 
+MAX_SUBSTEPS_PER_STEP = 100_000   # internal RK4 sub-steps in one communication step
+
+
 def _resolve_definition(definition: str) -> Path:
     """A path as given if it exists, else relative to the shipped data folder ``fmus/data``."""
     p = Path(definition)
@@ -405,6 +408,10 @@ class FuselageModel(ComponentModel):
         if not (math.isfinite(h) and h > 0.0):
             raise StepError(f"step size h = {h!r} s: must be a positive finite number")
         max_sub = self.params["max_substep"]
+        if h / max_sub > MAX_SUBSTEPS_PER_STEP:      # a host's huge step would run for hours
+            raise StepError(f"step size h = {h!r} s needs {math.ceil(h / max_sub)} sub-steps of at most max_substep = "
+                            f"{max_sub!r} s; at most {MAX_SUBSTEPS_PER_STEP} per step: take shorter communication "
+                            "steps or a larger max_substep")
         if self.mode == "free":
             altitude = -float(self.state[2])
             try:
