@@ -16,10 +16,28 @@ def _command_modules():
             yield importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
+def version() -> str:
+    """The installed distribution's version; from pyproject.toml when run from a source tree."""
+    from importlib import metadata
+    from pathlib import Path
+
+    try:
+        return metadata.version("helicosim")
+    except metadata.PackageNotFoundError:
+        import tomllib
+
+        pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+        try:
+            return tomllib.loads(pyproject.read_text())["project"]["version"] + " (source tree)"
+        except (OSError, KeyError, tomllib.TOMLDecodeError):
+            return "unknown (not installed)"
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     parser = argparse.ArgumentParser(
         prog="helicosim",
         description="Helicopter comprehensive analysis (Li & Chen 2010) as FMI 2.0 co-simulation FMUs.")
+    parser.add_argument("--version", action="version", version=f"helicosim {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     runners = {}
     for mod in _command_modules():
@@ -35,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.command:
         parser.print_help()
         return 2
+    from .interrupts import Terminated, install
+
+    restore_signals = install(sigterm=True)
     try:
         return int(runners[args.command](args) or 0)
     except BrokenPipeError:  # output piped into a program that stopped reading (e.g. head)
@@ -43,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"helicosim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"helicosim {args.command}: terminated", file=sys.stderr)
+        return 143
     except Exception as exc:  # one line for the user; the traceback with HELICOSIM_DEBUG=1
         import os
 
@@ -50,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"helicosim {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        restore_signals()
 
 
 if __name__ == "__main__":
