@@ -117,9 +117,10 @@ def _check_models(spec: SystemSpec) -> None:
 
 def system_structure(spec: SystemSpec, fmus: dict[str, Path], name: str = "helicosim") -> ET.ElementTree:
     """The ``SystemStructure.ssd`` document of ``spec`` whose components are the FMUs ``fmus`` (name -> path)."""
-    from .master import share_rotor_parameters
+    from .master import share_flight_condition, share_rotor_parameters
 
     spec = copy.deepcopy(spec)          # the shared rotor/inflow values are filled in on a copy
+    share_flight_condition(spec)
     share_rotor_parameters(spec)
     _check_models(spec)
     ET.register_namespace("ssd", SSD_NS)
