@@ -281,7 +281,7 @@ def record_for_report(master: Master, names: dict[str, str]) -> list[tuple[str, 
 
 
 def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend: str | None = None,
-                  tolerance: float = 1e-2, max_iterations: int = 12, revolutions: int = 2,
+                  tolerance: float = 1e-2, max_iterations: int = 20, revolutions: int = 2,
                   cold_start: bool = True, x0: np.ndarray | None = None,
                   say: Callable[[str], None] | None = None, keep_master: bool = False):
     """Trim the aircraft of ``spec`` (module docstring). Returns (AircraftTrimResult, master or None):

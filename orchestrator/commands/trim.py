@@ -31,7 +31,8 @@ def add_arguments(p) -> None:
     p.add_argument("--tolerance", type=float, default=1e-2,
                    help="trim tolerance relative to 1%% of the weight (force, N) and the same in N m; "
                    "default %(default)s (1e-4 W)")
-    p.add_argument("--max-iterations", type=int, default=12)
+    p.add_argument("--max-iterations", type=int, default=20,
+                   help="Newton-Broyden iterations (a Jacobian rebuild counts as one); default %(default)s")
     p.add_argument("--quiet", action="store_true")
 
 
