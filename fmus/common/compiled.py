@@ -12,10 +12,19 @@ both paths in one process by calling the reference functions directly, not throu
 The compiled-code cache lives in a stable user cache, ``HELICOSIM_CACHE_DIR`` or
 ``$XDG_CACHE_HOME/helicosim/numba`` (``~/.cache/helicosim/numba``), never inside an FMU: hosts
 extract an FMU into a fresh temporary folder at every load, and a cache there would recompile every
-time (and an FMU handed to a user must not carry pickled cache files).
+time (and an FMU handed to a user must not carry pickled cache files). numba's own user-folder
+locator files a module's cache under a hash of the module's folder, which is new at every
+extraction; the kernels of this package are filed instead under their module's name and the SHA-256
+of their source file's content (``ContentCacheLocator``), so every extraction of one FMU shares one
+cache entry (numba checks the same content hash as its source stamp). The module name is part of
+the key because a cache entry records it (numba re-imports that module to rebuild the kernel's
+environment); an FMU's namespace, ``helicosim_<name>_<sizes>_<digest>``, is the same at every
+extraction, and the in-process package has its own entry. Functions of other packages keep numba's
+own locators.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 from typing import Any, Callable
@@ -46,6 +55,47 @@ def _load_numba() -> tuple[Any, str]:
 
 _numba, FALLBACK_REASON = _load_numba()
 COMPILED: bool = _numba is not None
+# functions compiled through ``jit`` carry this attribute; the locator (installed once per process,
+# by whichever copy of this module, in-process or of an FMU namespace, is imported first) tests it
+_MARK = "_helicosim_content_cache"
+
+
+def _content_digest(path: str) -> str:
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()[:24]
+
+
+def _install_locator() -> None:
+    from numba.core import caching  # noqa: PLC0415
+
+    class ContentCacheLocator(caching.UserProvidedCacheLocator):
+        """Cache folder ``<cache_dir>/<module name>_<sha256 of the source>``: independent of where
+        the source file lies (a fresh FMU extraction reuses the entry)."""
+
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = str(cache_dir() / f"{py_func.__module__}_{_content_digest(py_file)}")
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if not getattr(py_func, _MARK, False) or not os.path.exists(py_file):
+                return None
+            self = cls(py_func, py_file)
+            try:
+                self.ensure_cache_path()
+            except OSError:
+                return None
+            return self
+
+    if not any(c.__name__ == "ContentCacheLocator" for c in caching.CacheImpl._locator_classes):
+        caching.CacheImpl._locator_classes.insert(0, ContentCacheLocator)
+
+
+if _numba is not None:
+    try:
+        _install_locator()
+    except Exception:  # noqa: BLE001  (a numba without this internal API: its own locators, recompiling per extraction)
+        pass
 
 
 def jit(func: Callable | None = None, **options: Any):
@@ -54,6 +104,7 @@ def jit(func: Callable | None = None, **options: Any):
         if _numba is None:
             return f
         options.setdefault("cache", True)
+        setattr(f, _MARK, True)
         return _numba.njit(**options)(f)
 
     return wrap(func) if func is not None else wrap

@@ -105,6 +105,8 @@ class BladeIntegrator:
         # steps accepted after max_iterations with a correction above tolerance (below 1e-4 of the scale):
         # each one leaves an error that a periodic trim sees, so they are counted
         self.loose_steps = 0
+        self.force_evaluations = 0     # force evaluations and sub-steps since the start (benchmarks)
+        self.steps = 0
 
     @property
     def n(self) -> int:
@@ -145,6 +147,26 @@ class BladeIntegrator:
         v_pred = s.v + h * (1.0 - g) * s.a
         a = s.a.copy()
         j_inv_t = self._inverse(h)
+        if getattr(force, "newton", None) is not None:
+            it, change, x_max = self._fused_iterations(force, tangent, x_pred, v_pred, a, h, j_inv_t)
+        else:
+            it, change, x_max = self._iterations(force, tangent, x_pred, v_pred, a, h, j_inv_t)
+        if change > self.tolerance * (1e-3 + x_max):
+            if change > 1e-4 * (1e-3 + x_max):
+                raise StepError(f"blade integration did not converge in {self.max_iterations} iterations "
+                                f"(last displacement correction {change:.3e}); reduce the step")
+            self.loose_steps += 1
+        self.force_evaluations += it
+        self.steps += 1
+        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), it
+
+    # the iterations after which a slow convergence refreshes the tangent (a tangent costs ~50 force calls)
+    _REFRESH_AFTER = 8
+
+    def _iterations(self, force, tangent, x_pred, v_pred, a, h, j_inv_t):
+        """Reference iterations (numpy, ``force`` and ``tangent`` callables); updates ``a`` in place.
+        Returns (iterations, last displacement correction, max |x| of the last iterate)."""
+        b, g = self.beta, self.gamma
         refreshed = False
         for it in range(1, self.max_iterations + 1):
             x = x_pred + b * h * h * a
@@ -154,23 +176,35 @@ class BladeIntegrator:
             with np.errstate(over="ignore", invalid="ignore"):   # divergence is reported below
                 residual = a @ self.mass_r.T - force(q, qd) @ self.phi
             da = -(residual @ j_inv_t if j_inv_t.ndim == 2 else np.einsum("bi,bij->bj", residual, j_inv_t))
-            a = a + da
+            a += da
             if not np.all(np.isfinite(a)):
                 raise StepError("blade integration diverged (non-finite accelerations)")
             # converged when the correction moves the displacements by a negligible amount
             change = b * h * h * np.max(np.abs(da))
-            if change <= self.tolerance * (1e-3 + np.max(np.abs(x))):
+            x_max = np.max(np.abs(x))
+            if change <= self.tolerance * (1e-3 + x_max):
                 break
-            if it == 8 and tangent is not None and not refreshed:   # a tangent costs ~50 force calls
+            if it == self._REFRESH_AFTER and tangent is not None and not refreshed:
                 j_inv_t = self._refresh(h, tangent, q, qd)
                 refreshed = True
-        else:
-            scale = 1e-3 + np.max(np.abs(x))
-            if change > 1e-4 * scale:
-                raise StepError(f"blade integration did not converge in {self.max_iterations} iterations "
-                                f"(last displacement correction {change:.3e}); reduce the step")
-            self.loose_steps += 1
-        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), it
+        return it, change, x_max
+
+    def _fused_iterations(self, loads, tangent, x_pred, v_pred, a, h, j_inv_t):
+        """The same iterations in compiled calls (``blade_kernel.BladeLoads.newton``): up to the
+        refresh point, then, if still not converged, the refresh and the rest."""
+        stops = [self._REFRESH_AFTER, self.max_iterations] if tangent is not None else [self.max_iterations]
+        first = 1
+        for k, last in enumerate(stops):
+            it, change, converged, finite, x_max, q, qd = loads.newton(
+                x_pred, v_pred, a, self.beta, self.gamma, h, self.phi, self.q_steady, self.mass_r, j_inv_t,
+                self.tolerance, first, last)
+            if not finite:
+                raise StepError("blade integration diverged (non-finite accelerations)")
+            if converged or k == len(stops) - 1:
+                break
+            j_inv_t = self._refresh(h, tangent, q, qd)
+            first = last + 1
+        return it, change, x_max
 
     def _refresh(self, h: float, tangent, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Iteration matrices of each blade from the tangent at the current iterate."""

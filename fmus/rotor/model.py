@@ -38,7 +38,9 @@ from ..common.component import ComponentModel, InputError, ParameterError, StepE
 from ..common.config import ConfigError, data_dir
 from ..common.main_rotor import default_station_radii, load_main_rotor
 from .airfoil_tables import load_airfoil_table
+from ..common import compiled
 from .blade import ElasticBlade, SectionAirloads
+from .blade_kernel import BladeKernel
 from .blade_definition import load_blade_definition
 from .blade_dynamics import BASES, BladeIntegrator
 from .inertial_loads import HubKinematics
@@ -175,6 +177,10 @@ class RotorModel(ComponentModel):
         self.hub_inputs = np.zeros((5, 3))
         self.lambda_i = np.zeros((self.n_blades, self.n_stations))
         self._integrator = None
+        # compiled blade kernels (blade_kernel) when numba is there, else the reference numpy path;
+        # compiled_status is the line the FMU logs about it
+        self.use_compiled_kernels = compiled.COMPILED
+        self._kernel = BladeKernel(self.blade) if compiled.COMPILED else None
         self._started = False
         self.time = 0.0
         self._y = np.zeros(len(self.output_names()))
@@ -243,7 +249,22 @@ class RotorModel(ComponentModel):
         return v
 
     def _static_attributes(self) -> set[str]:
-        return {"_variables", "blade", "main_rotor"}
+        return {"_variables", "blade", "main_rotor", "_kernel"}
+
+    @property
+    def compiled_status(self) -> str:
+        """Which blade path runs: the compiled kernels, or the reference numpy path and why."""
+        if self.use_compiled_kernels and self._kernel is not None:
+            return "rotor blades: compiled kernels (numba)"
+        reason = compiled.FALLBACK_REASON or "compiled kernels switched off for this instance"
+        return f"rotor blades: reference numpy path, about 10 times slower ({reason})"
+
+    @property
+    def force_evaluations(self) -> tuple[int, int]:
+        """(blade force evaluations, blade sub-steps) since the start."""
+        if self._integrator is None:
+            return 0, 0
+        return self._integrator.force_evaluations, self._integrator.steps
 
     @property
     def loose_newton_steps(self) -> int:
@@ -279,6 +300,10 @@ class RotorModel(ComponentModel):
         pitch, rate, acc = self._pitch(psi)
         hub = self._hub(psi)
         blade = self.blade
+        if self.use_compiled_kernels and self._kernel is not None:
+            # one compiled call per force evaluation, tangent, or whole Newton solve
+            bound = self._kernel.loads(blade._hub(hub, t), (pitch, rate, acc), loads)
+            return bound, bound.tangent
 
         def force(q, qd):
             return blade.generalized_force(q, qd, t, hub, pitch, loads, rate, acc)
@@ -345,7 +370,11 @@ class RotorModel(ComponentModel):
         pitch, rate, acc = self._pitch(psi)
         q, qd, qdd = self._integrator.displacements(self.blade_state)
         hub = self._hub(psi)
-        F_r, M_r = self.blade.root_loads(q, qd, qdd, t, hub, pitch, self._airloads, rate, acc)
+        if self.use_compiled_kernels and self._kernel is not None:
+            bound = self._kernel.loads(self.blade._hub(hub, t), (pitch, rate, acc), self._airloads)
+            F_r, M_r = bound.root_loads(q, qd, qdd)
+        else:
+            F_r, M_r = self.blade.root_loads(q, qd, qdd, t, hub, pitch, self._airloads, rate, acc)
         C_rs = self._kin_C_rs(psi)
         F_s = np.einsum("bji,bj->i", C_rs, F_r)
         M_s = np.einsum("bji,bj->i", C_rs, M_r)

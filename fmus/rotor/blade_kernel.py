@@ -1,0 +1,828 @@
+"""Compiled hot path of the elastic blades: the generalised force, its exact tangent, the
+Newmark/modified-Newton sub-step and the hub loads, each one compiled call (docs/design.md,
+"Compiled hot path").
+
+The arithmetic is that of the reference numpy implementation, written out per point:
+
+* inertial loads (seed Eqs. 18-22, ``inertial_loads``): section kinematics of each inertia point on
+  the basis (1, y0, z0), the triad T_du of Eq. (4) and its exact derivatives (the closed-form
+  angular velocity of ``structural_operator.triad_derivatives``), the absolute acceleration of
+  Eq. (19) without E q_ddot, and the virtual work with E = d rho / d q_e;
+* structural loads (seed Eqs. 4-17, ``structural_operator.section_loads``): the generalised
+  strains of Eq. (A1) with their exact derivatives, four-fibre Green strains, stresses and
+  resultants (Eqs. 5-15), the operators conjugate to the strains and the Gauss quadrature of
+  Eq. (17). The inertia points of the distributed mass are the structural Gauss points, so the
+  triad is computed once per Gauss point for both;
+* airloads by virtual work at the stations (``ElasticBlade._airload_element_loads``);
+* the root springs and lag damper (``ElasticBlade._root_terms``).
+
+Shape functions are block-sparse (u, v, w, phi each touch their own 4, 4, 4, 3 local dofs), so
+they are stored per field block and every product runs over its block only.
+
+Every function is generic over the dtype of the dofs: the tangent K = -d f / d q and
+C = -d f / d q_dot is the complex step (h = 1e-30) through the element forces, one variant per
+local dof (exact to round-off, as the reference ``ElasticBlade.tangent_matrices``), compiled as the
+complex128 specialisation of the same code.
+
+``BladeKernel`` (built from an ``ElasticBlade``) holds the constant arrays; ``BladeLoads`` binds the
+inputs of one sub-step (hub motion, pitch, airloads) and offers ``force(q, q_dot)``,
+``tangent(q, q_dot)`` and ``newton(...)`` (the iterations of ``blade_dynamics.BladeIntegrator``
+in one call). Without numba (``compiled.COMPILED`` False) the same functions run as plain Python,
+far too slowly for use: the rotor then uses the reference numpy path instead.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..common.compiled import COMPILED, FALLBACK_REASON, jit
+from . import beam_element as be
+from .blade import COMPLEX_STEP, SectionAirloads
+
+__all__ = ["BladeKernel", "BladeLoads", "COMPILED", "FALLBACK_REASON"]
+
+# local dof blocks of the 15-dof element: u 0:4, v 4:8, w 8:12, phi 12:15
+_BLOCK_START = np.array([0, 4, 8, 12], dtype=np.int64)
+_BLOCK_SIZE = np.array([4, 4, 4, 3], dtype=np.int64)
+FRAME_NONE, FRAME_DEFORMED, FRAME_UNDEFORMED = 0, 1, 2
+
+
+# ---------------------------------------------------------------------------------------------
+# triad of Eq. (4) and its closed-form derivatives (structural_operator, section 1b)
+# ---------------------------------------------------------------------------------------------
+@jit
+def _triad(a, b, c, theta, T):
+    """T_du rows into T (3, 3); returns (h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb)."""
+    h2 = a * a + b * b
+    h = np.sqrt(h2)
+    lam = np.sqrt(h2 + c * c)
+    inv_lam = 1.0 / lam
+    inv_h = 1.0 / h
+    cz, sz = a * inv_h, b * inv_h
+    cb, sb = h * inv_lam, c * inv_lam
+    ct, st = np.cos(theta), np.sin(theta)
+    e30, e31, e32 = -sb * cz, -sb * sz, cb
+    T[0, 0], T[0, 1], T[0, 2] = cb * cz, cb * sz, sb
+    T[1, 0] = ct * -sz + st * e30
+    T[1, 1] = ct * cz + st * e31
+    T[1, 2] = st * e32
+    T[2, 0] = ct * e30 - st * -sz
+    T[2, 1] = ct * e31 - st * cz
+    T[2, 2] = ct * e32
+    return h, lam, inv_h, inv_h * inv_h, inv_lam * inv_lam, cz, sz, cb, sb
+
+
+@jit
+def _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT):
+    """d T / d k_j (4, 3, 3) (``structural_operator.triad_k_derivatives``)."""
+    dz0, dz1 = -b * inv_h2, a * inv_h2
+    c_h = c * inv_h * inv_lam2
+    db0, db1, db2 = -a * c_h, -b * c_h, h * inv_lam2
+    for i in range(3):
+        z0, z1 = -T[i, 1], T[i, 0]                                     # e_z x s_i (third entry 0)
+        y0, y1, y2 = cz * T[i, 2], sz * T[i, 2], -sz * T[i, 1] - cz * T[i, 0]   # e2 x s_i
+        dT[0, i, 0] = dz0 * z0 - db0 * y0
+        dT[0, i, 1] = dz0 * z1 - db0 * y1
+        dT[0, i, 2] = -db0 * y2
+        dT[1, i, 0] = dz1 * z0 - db1 * y0
+        dT[1, i, 1] = dz1 * z1 - db1 * y1
+        dT[1, i, 2] = -db1 * y2
+        dT[2, i, 0] = -db2 * y0
+        dT[2, i, 1] = -db2 * y1
+        dT[2, i, 2] = -db2 * y2
+    for j in range(3):
+        dT[3, 0, j] = 0.0 * T[0, j]
+        dT[3, 1, j] = T[2, j]
+        dT[3, 2, j] = -T[1, j]
+
+
+@jit
+def _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, pa, pb, pc):
+    """(zeta'(p), h'(p), beta'(p)) (``structural_operator.triad_rate_scalars``)."""
+    dzeta = (a * pb - b * pa) * inv_h2
+    dh = (a * pa + b * pb) * inv_h
+    dbeta = (h * pc - c * dh) * inv_lam2
+    return dzeta, dh, dbeta
+
+
+@jit
+def _omega(dzeta, dbeta, pt, cz, sz, T):
+    """Omega(p) = zeta'(p) e_z - beta'(p) e2 + p_theta s_1 (``triad_angular_velocity``)."""
+    return (dbeta * sz + pt * T[0, 0], -dbeta * cz + pt * T[0, 1], dzeta + pt * T[0, 2])
+
+
+@jit
+def _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_p, dh_p, db_p,
+            ra, rb, rc, dz_r, dh_r, db_r):
+    """D_r Omega(p) (``triad_angular_velocity_derivative``)."""
+    Dz = (ra * pb - rb * pa) * inv_h2 - 2.0 * dz_p * dh_r * inv_h
+    Dh = (ra * pa + rb * pb) * inv_h - dh_p * dh_r * inv_h
+    Db = (dh_r * pc - rc * dh_p - c * Dh) * inv_lam2 - 2.0 * db_p * (h * dh_r + c * rc) * inv_lam2
+    ds1_x = -dz_r * cb * sz - db_r * sb * cz
+    ds1_y = dz_r * cb * cz - db_r * sb * sz
+    ds1_z = db_r * cb
+    return (Db * sz + db_p * dz_r * cz + pt * ds1_x,
+            -Db * cz + db_p * dz_r * sz + pt * ds1_y,
+            Dz + pt * ds1_z)
+
+
+@jit
+def _cross_row(w0, w1, w2, T, i, out, j):
+    """out[j] = w x T[i]."""
+    out[j, 0] = w1 * T[i, 2] - w2 * T[i, 1]
+    out[j, 1] = w2 * T[i, 0] - w0 * T[i, 2]
+    out[j, 2] = w0 * T[i, 1] - w1 * T[i, 0]
+
+
+# ---------------------------------------------------------------------------------------------
+# per-point contributions
+# ---------------------------------------------------------------------------------------------
+@jit
+def _fields(S, qe, row):
+    """sum over the block of field ``row`` of S[row, j] q_e[start + j] (S: (4, 4) block values)."""
+    s0 = _BLOCK_START[row]
+    acc = S[row, 0] * qe[s0]
+    for j in range(1, _BLOCK_SIZE[row]):
+        acc += S[row, j] * qe[s0 + j]
+    return acc
+
+
+@jit
+def _structural_point(kin, kin_x, tr, T, tau0, fib, weight, S1, S2, S0, fe):
+    """Eq. (17) contribution of one Gauss point, subtracted from fe (15,) (P_S enters f with -)."""
+    a, b, c = kin[0], kin[1], kin[2]
+    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = tr
+    pa, pb, pc, pt = kin_x[0], kin_x[1], kin_x[2], kin_x[3]
+    dz_x, dh_x, db_x = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, pa, pb, pc)
+    om0, om1, om2 = _omega(dz_x, db_x, pt, cz, sz, T)
+    # T_x rows: om_x x s_i; Eq. (A1)
+    tx00 = om1 * T[0, 2] - om2 * T[0, 1]
+    tx01 = om2 * T[0, 0] - om0 * T[0, 2]
+    tx02 = om0 * T[0, 1] - om1 * T[0, 0]
+    tx10 = om1 * T[1, 2] - om2 * T[1, 1]
+    tx11 = om2 * T[1, 0] - om0 * T[1, 2]
+    tx12 = om0 * T[1, 1] - om1 * T[1, 0]
+    ky = T[1, 0] * tx00 + T[1, 1] * tx01 + T[1, 2] * tx02
+    kz = T[2, 0] * tx00 + T[2, 1] * tx01 + T[2, 2] * tx02
+    tw = T[2, 0] * tx10 + T[2, 1] * tx11 + T[2, 2] * tx12
+    # fibres: base vectors, Green strains, stresses, resultants (Eqs. 5-14)
+    F0 = 0.0 * a
+    M0 = 0.0 * a
+    M1 = 0.0 * a
+    M2 = 0.0 * a
+    t0sq = tau0 * tau0
+    for f in range(4):
+        y0, z0, Ew, Gw = fib[0, f], fib[1, f], fib[2, f], fib[3, f]
+        first = lam - y0 * ky - z0 * kz
+        g1 = -z0 * tw
+        g2 = y0 * tw
+        exx = 0.5 * (first * first + g1 * g1 + g2 * g2 - 1.0 - t0sq * (y0 * y0 + z0 * z0))
+        exy = 0.5 * (g1 + z0 * tau0)
+        exz = 0.5 * (g2 - y0 * tau0)
+        sig = Ew * exx
+        txy = 2.0 * Gw * exy
+        txz = 2.0 * Gw * exz
+        t0 = sig * first
+        t1 = sig * g1 + txy
+        t2 = sig * g2 + txz
+        F0 += t0
+        M0 += y0 * t2 - z0 * t1
+        M1 += z0 * t0
+        M2 -= y0 * t0
+    # conjugate N = (T, M_z, -M_y, M_x); R rows (s_3, -s_2, s_1)
+    n1, n2, n3 = M2, -M1, M0
+    inv_lam = 1.0 / lam
+    for j in range(4):
+        ra = 1.0 if j == 0 else 0.0
+        rb = 1.0 if j == 1 else 0.0
+        rc = 1.0 if j == 2 else 0.0
+        rt = 1.0 if j == 3 else 0.0
+        dz_r, dh_r, db_r = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, ra, rb, rc)
+        u0, u1, u2 = _omega(dz_r, db_r, rt, cz, sz, T)                      # Omega(e_j)
+        d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_x, dh_x, db_x,
+                             ra, rb, rc, dz_r, dh_r, db_r)                  # D_j omega_x
+        v0 = d0 + (om1 * u2 - om2 * u1)
+        v1 = d1 + (om2 * u0 - om0 * u2)
+        v2 = d2 + (om0 * u1 - om1 * u0)
+        # d gamma / d k_j and d gamma / d k_x,j, rows 1..3 = R . v_k and R . Omega(e_j)
+        gk1 = T[2, 0] * v0 + T[2, 1] * v1 + T[2, 2] * v2
+        gk2 = -(T[1, 0] * v0 + T[1, 1] * v1 + T[1, 2] * v2)
+        gk3 = T[0, 0] * v0 + T[0, 1] * v1 + T[0, 2] * v2
+        gx1 = T[2, 0] * u0 + T[2, 1] * u1 + T[2, 2] * u2
+        gx2 = -(T[1, 0] * u0 + T[1, 1] * u1 + T[1, 2] * u2)
+        gx3 = T[0, 0] * u0 + T[0, 1] * u1 + T[0, 2] * u2
+        gk0 = (a * ra + b * rb + c * rc) * inv_lam
+        p_k = F0 * gk0 + n1 * gk1 + n2 * gk2 + n3 * gk3
+        p_kx = n1 * gx1 + n2 * gx2 + n3 * gx3
+        # B_k rows: N1 of u, v, w and N0 of phi; B_kx: N2 of u, v, w and N1 of phi
+        s0 = _BLOCK_START[j]
+        if j < 3:
+            for m in range(_BLOCK_SIZE[j]):
+                fe[s0 + m] -= weight * (p_k * S1[j, m] + p_kx * S2[j, m])
+        else:
+            for m in range(_BLOCK_SIZE[j]):
+                fe[s0 + m] -= weight * (p_k * S0[j, m] + p_kx * S1[j, m])
+
+
+@jit
+def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, fe,
+                    dT, work):
+    """Eqs. (18)-(22) of one inertia point into fe (15,); T, tr, kin: its triad (already computed).
+    ``work`` (5, 3, 3) scratch."""
+    a, b, c = kin[0], kin[1], kin[2]
+    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = tr
+    disp0 = _fields(S0, qe, 0)
+    disp1 = _fields(S0, qe, 1)
+    disp2 = _fields(S0, qe, 2)
+    dr0 = _fields(S0, qde, 0)
+    dr1 = _fields(S0, qde, 1)
+    dr2 = _fields(S0, qde, 2)
+    dr3 = _fields(S0, qde, 3)
+    sr0 = _fields(S1, qde, 0)
+    sr1 = _fields(S1, qde, 1)
+    sr2 = _fields(S1, qde, 2)
+    kr3 = theta_rate + dr3
+    _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
+    dz, dh, db = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sr0, sr1, sr2)
+    om0, om1, om2 = _omega(dz, db, kr3, cz, sz, T)
+    d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, sr0, sr1, sr2, kr3, dz, dh, db,
+                         sr0, sr1, sr2, dz, dh, db)
+    # + Omega(k_ddot) with k_ddot = (0, 0, 0, theta_acc): theta_acc s_1
+    d0 += theta_acc * T[0, 0]
+    d1 += theta_acc * T[0, 1]
+    d2 += theta_acc * T[0, 2]
+    pos_u = work[0]
+    vel_u = work[1]
+    acc_u = work[2]
+    pos_u[0, 0], pos_u[0, 1], pos_u[0, 2] = x0 + disp0, disp1, disp2
+    vel_u[0, 0], vel_u[0, 1], vel_u[0, 2] = dr0, dr1, dr2
+    for m in range(3):
+        acc_u[0, m] = 0.0 * a
+    for i in range(1, 3):
+        for m in range(3):
+            pos_u[i, m] = T[i, m]
+        _cross_row(om0, om1, om2, T, i, vel_u, i)               # T_rate rows
+        _cross_row(d0, d1, d2, T, i, acc_u, i)
+        acc_u[i, 0] += om1 * vel_u[i, 2] - om2 * vel_u[i, 1]
+        acc_u[i, 1] += om2 * vel_u[i, 0] - om0 * vel_u[i, 2]
+        acc_u[i, 2] += om0 * vel_u[i, 1] - om1 * vel_u[i, 0]
+    # rotating components (x @ P), absolute acceleration (Eq. 19), g - a, mu (g - a)
+    rho = work[3]
+    load = work[4]
+    w0, w1, w2 = hub[0, 0], hub[0, 1], hub[0, 2]
+    al0, al1, al2 = hub[1, 0], hub[1, 1], hub[1, 2]
+    for r in range(3):
+        p0 = pos_u[r, 0] * P[0, 0] + pos_u[r, 1] * P[1, 0] + pos_u[r, 2] * P[2, 0]
+        p1 = pos_u[r, 0] * P[0, 1] + pos_u[r, 1] * P[1, 1] + pos_u[r, 2] * P[2, 1]
+        p2 = pos_u[r, 0] * P[0, 2] + pos_u[r, 1] * P[1, 2] + pos_u[r, 2] * P[2, 2]
+        if r == 0:
+            p0 += hinge
+        v0 = vel_u[r, 0] * P[0, 0] + vel_u[r, 1] * P[1, 0] + vel_u[r, 2] * P[2, 0]
+        v1 = vel_u[r, 0] * P[0, 1] + vel_u[r, 1] * P[1, 1] + vel_u[r, 2] * P[2, 1]
+        v2 = vel_u[r, 0] * P[0, 2] + vel_u[r, 1] * P[1, 2] + vel_u[r, 2] * P[2, 2]
+        k0 = acc_u[r, 0] * P[0, 0] + acc_u[r, 1] * P[1, 0] + acc_u[r, 2] * P[2, 0]
+        k1 = acc_u[r, 0] * P[0, 1] + acc_u[r, 1] * P[1, 1] + acc_u[r, 2] * P[2, 1]
+        k2 = acc_u[r, 0] * P[0, 2] + acc_u[r, 1] * P[1, 2] + acc_u[r, 2] * P[2, 2]
+        rho[r, 0], rho[r, 1], rho[r, 2] = p0, p1, p2
+        wr0 = w1 * p2 - w2 * p1
+        wr1 = w2 * p0 - w0 * p2
+        wr2 = w0 * p1 - w1 * p0
+        acc0 = (al1 * p2 - al2 * p1) + (w1 * wr2 - w2 * wr1) + 2.0 * (w1 * v2 - w2 * v1) + k0
+        acc1 = (al2 * p0 - al0 * p2) + (w2 * wr0 - w0 * wr2) + 2.0 * (w2 * v0 - w0 * v2) + k1
+        acc2 = (al0 * p1 - al1 * p0) + (w0 * wr1 - w1 * wr0) + 2.0 * (w0 * v1 - w1 * v0) + k2
+        if r == 0:
+            load[0, 0] = -(acc0 + hub[2, 0]) + hub[3, 0]
+            load[0, 1] = -(acc1 + hub[2, 1]) + hub[3, 1]
+            load[0, 2] = -(acc2 + hub[2, 2]) + hub[3, 2]
+        else:
+            load[r, 0], load[r, 1], load[r, 2] = -acc0, -acc1, -acc2
+    # w_a = mu_ab load_b, then back to undeformed components (w P^T)
+    for r in range(3):
+        x = mu[r, 0] * load[0, 0] + mu[r, 1] * load[1, 0] + mu[r, 2] * load[2, 0]
+        y = mu[r, 0] * load[0, 1] + mu[r, 1] * load[1, 1] + mu[r, 2] * load[2, 1]
+        z = mu[r, 0] * load[0, 2] + mu[r, 1] * load[1, 2] + mu[r, 2] * load[2, 2]
+        pos_u[r, 0] = x * P[0, 0] + y * P[0, 1] + z * P[0, 2]
+        pos_u[r, 1] = x * P[1, 0] + y * P[1, 1] + z * P[1, 2]
+        pos_u[r, 2] = x * P[2, 0] + y * P[2, 1] + z * P[2, 2]
+    wP = pos_u
+    # E^T w: N0[u, v, w]^T wP_1 + B_k^T g, g_k = sum_{s=2,3} (d s_s / d k_k) . wP_s
+    for i in range(3):
+        s0 = _BLOCK_START[i]
+        for m in range(_BLOCK_SIZE[i]):
+            fe[s0 + m] += wP[0, i] * S0[i, m]
+    for k in range(4):
+        g = (dT[k, 1, 0] * wP[1, 0] + dT[k, 1, 1] * wP[1, 1] + dT[k, 1, 2] * wP[1, 2]
+             + dT[k, 2, 0] * wP[2, 0] + dT[k, 2, 1] * wP[2, 1] + dT[k, 2, 2] * wP[2, 2])
+        s0 = _BLOCK_START[k]
+        if k < 3:
+            for m in range(_BLOCK_SIZE[k]):
+                fe[s0 + m] += g * S1[k, m]
+        else:
+            for m in range(_BLOCK_SIZE[k]):
+                fe[s0 + m] += g * S0[k, m]
+
+
+@jit
+def _airload_station(qe, S0, S1, theta_G, width, force, moment, frame, T, dT, fe):
+    """Virtual work of one station's airload into fe (15,) (``_airload_element_loads``)."""
+    a = 1.0 + _fields(S1, qe, 0)
+    b = _fields(S1, qe, 1)
+    c = _fields(S1, qe, 2)
+    theta = theta_G + _fields(S0, qe, 3)
+    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = _triad(a, b, c, theta, T)
+    _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
+    if frame == FRAME_DEFORMED:
+        f0 = force[0] * T[0, 0] + force[1] * T[1, 0] + force[2] * T[2, 0]
+        f1 = force[0] * T[0, 1] + force[1] * T[1, 1] + force[2] * T[2, 1]
+        f2 = force[0] * T[0, 2] + force[1] * T[1, 2] + force[2] * T[2, 2]
+        m0, m1, m2 = moment[0], moment[1], moment[2]
+    else:
+        f0, f1, f2 = force[0], force[1], force[2]
+        m0 = T[0, 0] * moment[0] + T[0, 1] * moment[1] + T[0, 2] * moment[2]
+        m1 = T[1, 0] * moment[0] + T[1, 1] * moment[1] + T[1, 2] * moment[2]
+        m2 = T[2, 0] * moment[0] + T[2, 1] * moment[1] + T[2, 2] * moment[2]
+    fu = (f0, f1, f2)
+    for i in range(3):
+        s0 = _BLOCK_START[i]
+        for m in range(_BLOCK_SIZE[i]):
+            fe[s0 + m] += width * fu[i] * S0[i, m]
+    for k in range(4):
+        # virtual rotation per unit k_k, deformed components: (s3.ds2, s1.ds3, s2.ds1)
+        r0 = T[2, 0] * dT[k, 1, 0] + T[2, 1] * dT[k, 1, 1] + T[2, 2] * dT[k, 1, 2]
+        r1 = T[0, 0] * dT[k, 2, 0] + T[0, 1] * dT[k, 2, 1] + T[0, 2] * dT[k, 2, 2]
+        r2 = T[1, 0] * dT[k, 0, 0] + T[1, 1] * dT[k, 0, 1] + T[1, 2] * dT[k, 0, 2]
+        wk = width * (r0 * m0 + r1 * m1 + r2 * m2)
+        s0 = _BLOCK_START[k]
+        if k < 3:
+            for m in range(_BLOCK_SIZE[k]):
+                fe[s0 + m] += wk * S1[k, m]
+        else:
+            for m in range(_BLOCK_SIZE[k]):
+                fe[s0 + m] += wk * S0[k, m]
+
+
+# ---------------------------------------------------------------------------------------------
+# element forces of one blade, the assembled force, the tangent
+# ---------------------------------------------------------------------------------------------
+@jit
+def _element_forces(qe, qde, pitch, hub, air, frame, g_elem, g_S, g_par, g_fib, g_mu, p_elem, p_S, p_par, p_mu,
+                    s_elem, s_S, s_par, P, hinge, fe):
+    """Element generalised forces fe (E, 15) of one blade: inertial - structural + airloads.
+
+    qe, qde (E, 15) element dofs; pitch (3,) theta_c, rate, acceleration; hub (4, 3) omega, alpha,
+    acceleration, gravity in the rotating frame; air (K, 2, 3) station force and moment (frame
+    ``frame``). Gauss points: g_S (NG, 3, 4, 4) block values of N0, N1, N2; g_par (NG, 4) x0,
+    weight, twist, twist rate; g_fib (NG, 4, 4) fibre y, z, E dA, G dA; g_mu (NG, 3, 3) mass
+    moments times the weight. Point masses p_*: p_S (NP, 2, 4, 4), p_par (NP, 2) x0, twist.
+    Stations s_*: s_S (K, 2, 4, 4), s_par (K, 3) x0, twist, width."""
+    dtype = qe.dtype
+    for e in range(fe.shape[0]):
+        for m in range(fe.shape[1]):
+            fe[e, m] = 0.0
+    T = np.empty((3, 3), dtype=dtype)
+    dT = np.empty((4, 3, 3), dtype=dtype)
+    work = np.empty((5, 3, 3), dtype=dtype)
+    kin = np.empty(4, dtype=dtype)
+    kin_x = np.empty(4, dtype=dtype)
+    theta_c, theta_rate, theta_acc = pitch[0], pitch[1], pitch[2]
+    for g in range(g_elem.size):
+        e = g_elem[g]
+        S0, S1, S2 = g_S[g, 0], g_S[g, 1], g_S[g, 2]
+        q = qe[e]
+        kin[0] = 1.0 + _fields(S1, q, 0)
+        kin[1] = _fields(S1, q, 1)
+        kin[2] = _fields(S1, q, 2)
+        kin[3] = theta_c + g_par[g, 2] + _fields(S0, q, 3)
+        kin_x[0] = _fields(S2, q, 0)
+        kin_x[1] = _fields(S2, q, 1)
+        kin_x[2] = _fields(S2, q, 2)
+        kin_x[3] = _fields(S1, q, 3) + g_par[g, 3]
+        tr = _triad(kin[0], kin[1], kin[2], kin[3], T)
+        _inertial_point(q, qde[e], S0, S1, g_par[g, 0], g_mu[g], theta_rate, theta_acc, P, hinge, hub,
+                        T, tr, kin, fe[e], dT, work)
+        _structural_point(kin, kin_x, tr, T, g_par[g, 3], g_fib[g], g_par[g, 1], S1, S2, S0, fe[e])
+    for p in range(p_elem.size):
+        e = p_elem[p]
+        S0, S1 = p_S[p, 0], p_S[p, 1]
+        q = qe[e]
+        kin[0] = 1.0 + _fields(S1, q, 0)
+        kin[1] = _fields(S1, q, 1)
+        kin[2] = _fields(S1, q, 2)
+        kin[3] = theta_c + p_par[p, 1] + _fields(S0, q, 3)
+        tr = _triad(kin[0], kin[1], kin[2], kin[3], T)
+        _inertial_point(q, qde[e], S0, S1, p_par[p, 0], p_mu[p], theta_rate, theta_acc, P, hinge, hub,
+                        T, tr, kin, fe[e], dT, work)
+    if frame != FRAME_NONE:
+        for k in range(s_elem.size):
+            e = s_elem[k]
+            _airload_station(qe[e], s_S[k, 0], s_S[k, 1], theta_c + s_par[k, 1], s_par[k, 2], air[k, 0], air[k, 1],
+                             frame, T, dT, fe[e])
+
+
+@jit
+def _gather(q, gather, qe):
+    n = q.size
+    for e in range(gather.shape[0]):
+        for m in range(gather.shape[1]):
+            i = gather[e, m]
+            qe[e, m] = q[i] if i < n else 0.0 * q[0]
+
+
+@jit
+def blade_force(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
+                p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, out):
+    """Generalised force f (B, n_dof) of ``M q_ddot = f`` into ``out`` (``ElasticBlade.generalized_force``)."""
+    nb, n = q.shape
+    E = gather.shape[0]
+    qe = np.empty((E, 15), dtype=q.dtype)
+    qde = np.empty((E, 15), dtype=q.dtype)
+    fe = np.empty((E, 15), dtype=q.dtype)
+    for b in range(nb):
+        _gather(q[b], gather, qe)
+        _gather(qd[b], gather, qde)
+        _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, g_elem, g_S, g_par, g_fib, g_mu,
+                        p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+        for i in range(n):
+            out[b, i] = 0.0
+        for e in range(E):
+            for m in range(15):
+                i = gather[e, m]
+                if i < n:
+                    out[b, i] += fe[e, m]
+        for r in range(3):
+            i = root_idx[r]
+            if i >= 0:
+                out[b, i] -= root_k[r] * q[b, i] + root_c[r] * qd[b, i]
+
+
+@jit
+def blade_tangent(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
+                  p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, K, C):
+    """K = -d f / d q and C = -d f / d q_dot (B, n_dof, n_dof) by the complex step through the element
+    forces, one variant per local dof (``ElasticBlade.tangent_matrices`` with q_ddot None)."""
+    nb, n = q.shape
+    E = gather.shape[0]
+    qe = np.empty((E, 15), dtype=np.complex128)
+    qde = np.empty((E, 15), dtype=np.complex128)
+    fe = np.empty((E, 15), dtype=np.complex128)
+    qc = q.astype(np.complex128)
+    qdc = qd.astype(np.complex128)
+    hstep = COMPLEX_STEP
+    K[:] = 0.0
+    C[:] = 0.0
+    for b in range(nb):
+        for which in range(2):
+            for j in range(15):
+                _gather(qc[b], gather, qe)
+                _gather(qdc[b], gather, qde)
+                for e in range(E):
+                    if which == 0:
+                        qe[e, j] += 1j * hstep
+                    else:
+                        qde[e, j] += 1j * hstep
+                _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, g_elem, g_S, g_par, g_fib, g_mu,
+                                p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                for e in range(E):
+                    col = gather[e, j]
+                    if col >= n:
+                        continue
+                    for m in range(15):
+                        row = gather[e, m]
+                        if row < n:
+                            d = -fe[e, m].imag / hstep
+                            if which == 0:
+                                K[b, row, col] += d
+                            else:
+                                C[b, row, col] += d
+        for r in range(3):
+            i = root_idx[r]
+            if i >= 0:
+                K[b, i, i] += root_k[r]
+                C[b, i, i] += root_c[r]
+
+
+@jit
+def newmark_iterations(x_pred, v_pred, a, beta, gamma, h, phi, phi_t, q_steady, mass_r_t, j_inv_t, tolerance, it_first,
+                       it_last, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib,
+                       g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, q_out, qd_out):
+    """Modified Newton iterations it_first..it_last of ``BladeIntegrator.step`` (in place on ``a``).
+
+    x = x_pred + beta h^2 a, v = v_pred + gamma h a, q = q_s + Phi x, q_dot = Phi v; residual
+    M_r a - Phi^T f(q, q_dot); da = -J^-1 residual (j_inv_t (B, n, n) = J^-T per blade). Stops when
+    beta h^2 max|da| <= tolerance (1e-3 + max|x|). Returns (last iteration, its correction, converged,
+    finite, max|x| of the last iterate); q_out, qd_out hold the last iterate's (q, q_dot)."""
+    nb, nm = a.shape
+    nd = q_steady.size
+    f = np.empty((nb, nd))
+    x = np.empty((nb, nm))
+    v = np.empty((nb, nm))
+    bh2 = beta * h * h
+    gh = gamma * h
+    change = 0.0
+    it = it_first
+    for it in range(it_first, it_last + 1):
+        xmax = 0.0
+        for b in range(nb):
+            for i in range(nm):
+                x[b, i] = x_pred[b, i] + bh2 * a[b, i]
+                v[b, i] = v_pred[b, i] + gh * a[b, i]
+                if abs(x[b, i]) > xmax:
+                    xmax = abs(x[b, i])
+        q_out[:] = np.dot(x, phi_t)
+        qd_out[:] = np.dot(v, phi_t)
+        for b in range(nb):
+            for i in range(nd):
+                q_out[b, i] += q_steady[i]
+        blade_force(q_out, qd_out, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par,
+                    g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, f)
+        residual = np.dot(a, mass_r_t) - np.dot(f, phi)
+        amax = 0.0
+        finite = True
+        for b in range(nb):
+            da = -np.dot(residual[b], j_inv_t[b])
+            for i in range(nm):
+                a[b, i] += da[i]
+                if not np.isfinite(a[b, i]):
+                    finite = False
+                if abs(da[i]) > amax:
+                    amax = abs(da[i])
+        if not finite:
+            return it, np.inf, False, False, xmax
+        change = bh2 * amax
+        if change <= tolerance * (1e-3 + xmax):
+            return it, change, True, True, xmax
+    return it, change, False, True, xmax
+
+
+@jit
+def _root_loads_point(qe, qde, qdde, S0, S1, x0, mu, theta_G, theta_rate, theta_acc, P, hinge, hub, T, out):
+    """Force and moment about the hub centre of one inertia point's mu (g - a) with the whole
+    relative acceleration (q_ddot included); adds to out (2, 3)."""
+    a = 1.0 + _fields(S1, qe, 0)
+    b = _fields(S1, qe, 1)
+    c = _fields(S1, qe, 2)
+    theta = theta_G + _fields(S0, qe, 3)
+    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = _triad(a, b, c, theta, T)
+    d = np.empty(4)
+    dr = np.empty(4)
+    dd = np.empty(4)
+    sr = np.empty(3)
+    sa = np.empty(3)
+    for i in range(4):
+        d[i] = _fields(S0, qe, i)
+        dr[i] = _fields(S0, qde, i)
+        dd[i] = _fields(S0, qdde, i)
+    for i in range(3):
+        sr[i] = _fields(S1, qde, i)
+        sa[i] = _fields(S1, qdde, i)
+    kr3 = theta_rate + dr[3]
+    ka3 = theta_acc + dd[3]
+    dz, dh, db = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sr[0], sr[1], sr[2])
+    om0, om1, om2 = _omega(dz, db, kr3, cz, sz, T)
+    d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, sr[0], sr[1], sr[2], kr3, dz, dh, db,
+                         sr[0], sr[1], sr[2], dz, dh, db)
+    dz2, dh2, db2 = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sa[0], sa[1], sa[2])
+    e0, e1, e2 = _omega(dz2, db2, ka3, cz, sz, T)
+    d0 += e0
+    d1 += e1
+    d2 += e2
+    pos_u = np.empty((3, 3))
+    vel_u = np.empty((3, 3))
+    acc_u = np.empty((3, 3))
+    pos_u[0, 0], pos_u[0, 1], pos_u[0, 2] = x0 + d[0], d[1], d[2]
+    vel_u[0, 0], vel_u[0, 1], vel_u[0, 2] = dr[0], dr[1], dr[2]
+    acc_u[0, 0], acc_u[0, 1], acc_u[0, 2] = dd[0], dd[1], dd[2]
+    for i in range(1, 3):
+        for m in range(3):
+            pos_u[i, m] = T[i, m]
+        _cross_row(om0, om1, om2, T, i, vel_u, i)
+        _cross_row(d0, d1, d2, T, i, acc_u, i)
+        acc_u[i, 0] += om1 * vel_u[i, 2] - om2 * vel_u[i, 1]
+        acc_u[i, 1] += om2 * vel_u[i, 0] - om0 * vel_u[i, 2]
+        acc_u[i, 2] += om0 * vel_u[i, 1] - om1 * vel_u[i, 0]
+    rho = pos_u @ P
+    rho[0, 0] += hinge
+    vel = vel_u @ P
+    ak = acc_u @ P
+    w = hub[0]
+    al = hub[1]
+    load = np.empty((3, 3))
+    for r in range(3):
+        p = rho[r]
+        wr = np.cross(w, p)
+        acc = np.cross(al, p) + np.cross(w, wr) + 2.0 * np.cross(w, vel[r]) + ak[r]
+        if r == 0:
+            acc = acc + hub[2]
+            load[r] = -acc + hub[3]
+        else:
+            load[r] = -acc
+    wv = mu @ load
+    for m in range(3):
+        out[0, m] += wv[0, m]
+    for r in range(3):
+        out[1] += np.cross(rho[r], wv[r])
+
+
+@jit
+def blade_root_loads(q, qd, qdd, pitch, hub, air, frame, gather, g_elem, g_S, g_par, g_mu, p_elem, p_S, p_par,
+                     p_mu, s_elem, s_S, s_par, P, hinge, out):
+    """Force and moment (about the hub centre) of each blade on the hub, rotating frame, out (B, 2, 3)
+    (``ElasticBlade.root_loads``): inertial with the weight (q_ddot included) and the airloads."""
+    nb, n = q.shape
+    E = gather.shape[0]
+    qe = np.empty((E, 15))
+    qde = np.empty((E, 15))
+    qdde = np.empty((E, 15))
+    T = np.empty((3, 3))
+    out[:] = 0.0
+    for b in range(nb):
+        _gather(q[b], gather, qe)
+        _gather(qd[b], gather, qde)
+        _gather(qdd[b], gather, qdde)
+        tc, trate, tacc = pitch[b, 0], pitch[b, 1], pitch[b, 2]
+        for g in range(g_elem.size):
+            e = g_elem[g]
+            _root_loads_point(qe[e], qde[e], qdde[e], g_S[g, 0], g_S[g, 1], g_par[g, 0], g_mu[g], tc + g_par[g, 2],
+                              trate, tacc, P, hinge, hub[b], T, out[b])
+        for p in range(p_elem.size):
+            e = p_elem[p]
+            _root_loads_point(qe[e], qde[e], qdde[e], p_S[p, 0], p_S[p, 1], p_par[p, 0], p_mu[p], tc + p_par[p, 1],
+                              trate, tacc, P, hinge, hub[b], T, out[b])
+        if frame != FRAME_NONE:
+            for k in range(s_elem.size):
+                e = s_elem[k]
+                S0, S1 = s_S[k, 0], s_S[k, 1]
+                qk = qe[e]
+                a = 1.0 + _fields(S1, qk, 0)
+                bb = _fields(S1, qk, 1)
+                c = _fields(S1, qk, 2)
+                _triad(a, bb, c, tc + s_par[k, 1] + _fields(S0, qk, 3), T)
+                pos = np.empty(3)
+                pos[0] = s_par[k, 0] + _fields(S0, qk, 0)
+                pos[1] = _fields(S0, qk, 1)
+                pos[2] = _fields(S0, qk, 2)
+                pos = pos @ P
+                pos[0] += hinge
+                force, moment = air[b, k, 0], air[b, k, 1]
+                if frame == FRAME_DEFORMED:
+                    f_u = force @ T
+                    m_d = moment.copy()
+                else:
+                    f_u = force.copy()
+                    m_d = T @ moment
+                f_r = f_u @ P
+                m_r = (m_d @ T) @ P
+                width = s_par[k, 2]
+                out[b, 0] += width * f_r
+                out[b, 1] += width * (np.cross(pos, f_r) + m_r)
+
+
+# ---------------------------------------------------------------------------------------------
+# Python side: constant arrays and the inputs of one sub-step
+# ---------------------------------------------------------------------------------------------
+def _blocks(N: np.ndarray) -> np.ndarray:
+    """(n, 4, 15) shape-function rows -> (n, 4, 4) values on each field's own block."""
+    out = np.zeros(N.shape[:-2] + (4, 4))
+    for i, sl in enumerate(be.LOCAL_SLICES.values()):
+        out[..., i, : sl.stop - sl.start] = N[..., i, sl]
+    return out
+
+
+class BladeKernel:
+    """Constant arrays of an ``ElasticBlade`` laid out for the compiled kernels."""
+
+    def __init__(self, blade):
+        self.blade = blade
+        d = blade.definition
+        E = blade.mesh.n_elements
+        G = blade._twist_g.shape[1]
+        nd = blade._n_distributed_points
+        if nd != E * G:
+            raise ValueError("the distributed inertia points must be the structural Gauss points")
+        xg, _ = be.gauss_points(d.gauss_points)
+        xi = np.broadcast_to(xg, (E, G))
+        el = np.broadcast_to(blade.mesh.lengths[:, None], (E, G))
+        N0, N1, N2 = be.shape_functions(xi, el)
+        self.g_elem = np.repeat(np.arange(E), G).astype(np.int64)
+        self.g_S = np.ascontiguousarray(np.stack([_blocks(N0), _blocks(N1), _blocks(N2)], 1))
+        f = blade._fibres
+        self.g_par = np.ascontiguousarray(np.stack([blade._mp_x0[:nd], blade._gauss_weight.ravel(), blade._twist_g.ravel(),
+                                                    blade._twist_x_g.ravel()], -1))
+        self.g_fib = np.ascontiguousarray(np.stack([a.reshape(E * G, 4) for a in (f.y, f.z, f.E_weight, f.G_weight)], 1))
+        self.g_mu = np.ascontiguousarray(blade._mp_mu[:nd])
+        self.p_elem = blade._mp_elem[nd:].astype(np.int64)
+        self.p_S = np.ascontiguousarray(np.stack([_blocks(blade._mp_N0[nd:]), _blocks(blade._mp_N1[nd:])], 1))
+        self.p_par = np.ascontiguousarray(np.stack([blade._mp_x0[nd:], blade._mp_twist[nd:]], -1))
+        self.p_mu = np.ascontiguousarray(blade._mp_mu[nd:])
+        self.gather = blade._element_gather.astype(np.int64)
+        self.P = np.ascontiguousarray(blade.P, dtype=float)
+        self.hinge = float(blade.hinge_offset)
+        rt, ff = blade._root, blade._full_to_free
+        hinged, spring = d.root == "hinged", d.torsion_root == "spring"
+        self.root_idx = np.array([ff[rt["w_x"]], ff[rt["v_x"]], ff[rt["phi"]]], dtype=np.int64)
+        self.root_k = np.array([d.flap_hinge_stiffness if hinged else 0.0, d.lag_hinge_stiffness if hinged else 0.0,
+                                d.pitch_link_stiffness if spring else 0.0])
+        self.root_c = np.array([0.0, d.lag_damper if hinged else 0.0, 0.0])
+        self._stations_key = None
+        self.set_stations(np.zeros(0), np.zeros(0))
+
+    def set_stations(self, r, width) -> None:
+        """Station layout (r (K,) m, width (K,) m) of the airloads (kept until the stations change)."""
+        key = (np.asarray(r, dtype=float).tobytes(), None if width is None else np.asarray(width, dtype=float).tobytes())
+        if key == self._stations_key:
+            return
+        if np.size(r) == 0:
+            self.s_elem = np.zeros(0, dtype=np.int64)
+            self.s_S = np.zeros((0, 2, 4, 4))
+            self.s_par = np.zeros((0, 3))
+        else:
+            r, width, e, N0, N1, twist = self.blade._stations(r, width)
+            self.s_elem = e.astype(np.int64)
+            self.s_S = np.ascontiguousarray(np.stack([_blocks(N0), _blocks(N1)], 1))
+            self.s_par = np.ascontiguousarray(np.stack([r - self.hinge, twist, width], -1))
+        self._stations_key = key
+
+    def loads(self, hubR, pitch, airloads: SectionAirloads | None) -> "BladeLoads":
+        return BladeLoads(self, hubR, pitch, airloads)
+
+
+class BladeLoads:
+    """The loads of one sub-step: the hub motion (``inertial_loads.RotatingHub``), the pitch
+    (theta_c, rate, acceleration: (B,) each) and the airloads, bound to a ``BladeKernel``.
+
+    ``force(q, q_dot)`` and ``tangent(q, q_dot)`` have the signatures ``BladeIntegrator.step`` takes;
+    ``newton`` runs its iterations in one compiled call."""
+
+    def __init__(self, kernel: BladeKernel, hubR, pitch, airloads: SectionAirloads | None):
+        self.k = kernel
+        nb = kernel.blade.n_blades
+        self.hub = np.ascontiguousarray(np.stack([hubR.omega, hubR.alpha, hubR.acceleration, hubR.gravity], 1),
+                                        dtype=float)
+        self.pitch = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(p, dtype=float), (nb,)) for p in pitch], -1))
+        if airloads is None:
+            self.frame = FRAME_NONE
+            self.air = np.zeros((nb, 0, 2, 3))
+        else:
+            if airloads.frame not in ("deformed", "undeformed"):
+                raise ValueError(f"SectionAirloads.frame = {airloads.frame!r}: must be 'deformed' or 'undeformed'")
+            kernel.set_stations(airloads.r, airloads.width)
+            K = kernel.s_elem.size
+            force = np.asarray(airloads.force, dtype=float)
+            if force.shape != (nb, K, 3):
+                raise ValueError(f"SectionAirloads.force has shape {force.shape}; must be ({nb}, {K}, 3)")
+            moment = np.zeros((nb, K, 3)) if airloads.moment is None else np.asarray(airloads.moment, dtype=float)
+            if moment.shape != (nb, K, 3):
+                raise ValueError(f"SectionAirloads.moment has shape {moment.shape}; must be ({nb}, {K}, 3)")
+            self.frame = FRAME_DEFORMED if airloads.frame == "deformed" else FRAME_UNDEFORMED
+            self.air = np.ascontiguousarray(np.stack([force, moment], 2))
+        k = kernel
+        self._common = (self.pitch, self.hub, self.air, self.frame, k.gather, k.root_idx, k.root_k, k.root_c,
+                        k.g_elem, k.g_S, k.g_par, k.g_fib, k.g_mu, k.p_elem, k.p_S, k.p_par, k.p_mu,
+                        k.s_elem, k.s_S, k.s_par, k.P, k.hinge)
+        self.evaluations = 0
+
+    def force(self, q, qd) -> np.ndarray:
+        q = np.ascontiguousarray(q, dtype=float)
+        qd = np.ascontiguousarray(qd, dtype=float)
+        out = np.empty_like(q)
+        blade_force(q, qd, *self._common, out)
+        self.evaluations += 1
+        return out
+
+    __call__ = force
+
+    def tangent(self, q, qd):
+        q = np.ascontiguousarray(q, dtype=float)
+        qd = np.ascontiguousarray(qd, dtype=float)
+        nb, n = q.shape
+        K = np.empty((nb, n, n))
+        C = np.empty((nb, n, n))
+        blade_tangent(q, qd, *self._common, K, C)
+        return K, C
+
+    def newton(self, x_pred, v_pred, a, beta, gamma, h, phi, q_steady, mass_r, j_inv_t, tolerance, it_first, it_last):
+        """Iterations it_first..it_last on ``a`` (in place); returns (iteration, change, converged, finite,
+        max |x|, q, q_dot of the last iterate)."""
+        nb = a.shape[0]
+        if j_inv_t.ndim == 2:
+            j_inv_t = np.broadcast_to(j_inv_t, (nb,) + j_inv_t.shape)
+        q = np.empty((nb, q_steady.size))
+        qd = np.empty_like(q)
+        it, change, converged, finite, x_max = newmark_iterations(
+            np.ascontiguousarray(x_pred), np.ascontiguousarray(v_pred), a, float(beta), float(gamma), float(h),
+            np.ascontiguousarray(phi), np.ascontiguousarray(phi.T), np.ascontiguousarray(q_steady),
+            np.ascontiguousarray(mass_r.T),
+            np.ascontiguousarray(j_inv_t), float(tolerance), int(it_first), int(it_last), *self._common, q, qd)
+        self.evaluations += it - it_first + 1
+        return it, change, converged, finite, x_max, q, qd
+
+    def root_loads(self, q, qd, qdd):
+        """(F, M) (B, 3) each, rotating frame of each blade (``ElasticBlade.root_loads``)."""
+        k = self.k
+        out = np.empty((q.shape[0], 2, 3))
+        blade_root_loads(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
+                         np.ascontiguousarray(qdd, dtype=float), self.pitch, self.hub, self.air, self.frame,
+                         k.gather, k.g_elem, k.g_S, k.g_par, k.g_mu, k.p_elem, k.p_S, k.p_par, k.p_mu,
+                         k.s_elem, k.s_S, k.s_par, k.P, k.hinge, out)
+        return out[:, 0], out[:, 1]
