@@ -104,6 +104,7 @@ def jit(func: Callable | None = None, **options: Any):
         if _numba is None:
             return f
         options.setdefault("cache", True)
+        options.setdefault("error_model", "numpy")
         setattr(f, _MARK, True)
         return _numba.njit(**options)(f)
 

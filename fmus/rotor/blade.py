@@ -180,6 +180,9 @@ class ElasticBlade:
         self._Bk_weighted = (self._Bk * self._gauss_weight[..., None, None]).reshape(E, G * so.N_KIN, be.N_LOCAL)
         self._Bkx_weighted = (self._Bkx * self._gauss_weight[..., None, None]).reshape(E, G * so.N_KIN, be.N_LOCAL)
         self._hub_cache: tuple | None = None
+        # a blade_kernel.BladeKernel of this blade when the rotor runs the compiled kernels (the
+        # section kinematics then use it), else None
+        self.compiled_kernels = None
 
     # -----------------------------------------------------------------------------------------
     # layout
@@ -518,7 +521,23 @@ class ElasticBlade:
         return K, C
 
     def section_kinematics(self, q, q_dot, r, control_pitch=0.0, hub=None, t=0.0, pitch_rate=0.0):
-        """Kinematics of the elastic-axis points at stations r (m from the rotation axis)."""
+        """Kinematics of the elastic-axis points at stations r (m from the rotation axis).
+
+        With ``compiled_kernels`` on (set by the rotor), one compiled call (``blade_kernel``);
+        else, and in ``section_kinematics_reference``, the numpy reference."""
+        if self.compiled_kernels is not None:
+            q, q_dot = self._check_q(q), self._check_q(q_dot, "q_dot")
+            pitch = self._pitch(control_pitch, pitch_rate, 0.0)
+            pos, vel, v_abs, T, T_dr, phi, phi_rate = self.compiled_kernels.section_kinematics(
+                q, q_dot, r, np.stack(pitch[:2], -1), None if hub is None else self._hub(hub, t))
+            return SectionKinematics(position=pos, velocity=vel, velocity_absolute=v_abs, T_du=T, T_dr=T_dr,
+                                     elastic_twist=phi, elastic_twist_rate=phi_rate,
+                                     geometric_pitch=pitch[0][:, None] + self._stations(r, np.ones(np.size(r)))[5][None],
+                                     pitch_rate=pitch[1][:, None] + phi_rate)
+        return self.section_kinematics_reference(q, q_dot, r, control_pitch, hub, t, pitch_rate)
+
+    def section_kinematics_reference(self, q, q_dot, r, control_pitch=0.0, hub=None, t=0.0, pitch_rate=0.0):
+        """``section_kinematics`` by the numpy reference implementation."""
         q, q_dot = self._check_q(q), self._check_q(q_dot, "q_dot")
         pitch = self._pitch(control_pitch, pitch_rate, 0.0)
         qe, qde = self._elements(q), self._elements(q_dot)

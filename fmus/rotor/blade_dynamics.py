@@ -101,11 +101,15 @@ class BladeIntegrator:
         self.stiffness_r = self.phi.T @ stiffness @ self.phi
         self.damping_r = self.phi.T @ damping @ self.phi
         self._factor_h = None
+        # the basis as the compiled iterations take it: Phi, Phi^T, q_s, M_r^T (C-contiguous)
+        self._basis_arrays = tuple(np.ascontiguousarray(a) for a in (self.phi, self.phi.T, self.q_steady,
+                                                                     self.mass_r.T))
         self.tangent_refreshes = 0
         # steps accepted after max_iterations with a correction above tolerance (below 1e-4 of the scale):
         # each one leaves an error that a periodic trim sees, so they are counted
         self.loose_steps = 0
-        self.force_evaluations = 0     # force evaluations and sub-steps since the start (benchmarks)
+        # force evaluations of one blade (summed over the blades) and sub-steps since the start (benchmarks)
+        self.blade_force_evaluations = 0
         self.steps = 0
 
     @property
@@ -134,41 +138,71 @@ class BladeIntegrator:
         return self._factor_h[1]
 
     def step(self, s: BladeState, h: float, force: Callable[[np.ndarray, np.ndarray], np.ndarray],
-             tangent: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+             tangent: Callable[..., tuple[np.ndarray, np.ndarray]] | None = None,
              ) -> tuple[BladeState, int]:
         """Advance one sub-step h; ``force(q, q_dot)`` is f at the end of the step (B, n_dof).
-        ``tangent(q, q_dot)`` -> (K, C), each (B, n_dof, n_dof), refreshes the iteration matrix
-        when the modified Newton iterations converge slowly (the deflection has moved far from
-        the state of the last tangent). Returns the new state and the number of force evaluations."""
+        ``tangent(q, q_dot, blades)`` -> (K, C) of the listed blades, each (len(blades), n_dof, n_dof),
+        refreshes the iteration matrix of a blade whose modified Newton iterations converge slowly
+        (its deflection has moved far from the state of its last tangent). The blades are independent
+        within a sub-step (the hub motion is given): each iterates until its own correction is below
+        the tolerance. A ``force`` with a ``newton`` method (``blade_kernel.BladeLoads``) runs the
+        iterations in compiled calls, the same arithmetic. Returns the new state and the largest
+        number of force evaluations of a blade."""
         if self.n == 0:
             return s, 0
         b, g = self.beta, self.gamma
+        nb = s.a.shape[0]
         x_pred = s.x + h * s.v + h * h * (0.5 - b) * s.a
         v_pred = s.v + h * (1.0 - g) * s.a
         a = s.a.copy()
         j_inv_t = self._inverse(h)
-        if getattr(force, "newton", None) is not None:
-            it, change, x_max = self._fused_iterations(force, tangent, x_pred, v_pred, a, h, j_inv_t)
-        else:
-            it, change, x_max = self._iterations(force, tangent, x_pred, v_pred, a, h, j_inv_t)
-        if change > self.tolerance * (1e-3 + x_max):
-            if change > 1e-4 * (1e-3 + x_max):
+        iterations = np.zeros(nb, dtype=np.int64)
+        change, x_max = np.zeros(nb), np.zeros(nb)
+        converged = np.zeros(nb, dtype=bool)
+        q, qd = np.empty((nb, self.q_steady.size)), np.empty((nb, self.q_steady.size))
+        out = (iterations, change, x_max, converged, q, qd)
+        fused = getattr(force, "newton", None)
+        active = np.ones(nb, dtype=bool)
+        stops = [self._REFRESH_AFTER, self.max_iterations] if tangent is not None else [self.max_iterations]
+        first = 1
+        for k, last in enumerate(stops):
+            if fused is not None:
+                finite = fused(x_pred, v_pred, a, active, b, g, h, self._basis_arrays, j_inv_t, self.tolerance,
+                               first, last, out)
+            else:
+                finite = self._iterations(force, x_pred, v_pred, a, active, h, j_inv_t, first, last, out)
+            if not finite:
+                raise StepError("blade integration diverged (non-finite accelerations)")
+            active = ~converged
+            if not active.any() or k == len(stops) - 1:
+                break
+            j_inv_t = self._refresh(h, tangent, q, qd, np.flatnonzero(active))
+            first = last + 1
+        if active.any():
+            scale = 1e-3 + x_max[active]
+            if np.any(change[active] > 1e-4 * scale):
+                worst = float(np.max(change[active]))
                 raise StepError(f"blade integration did not converge in {self.max_iterations} iterations "
-                                f"(last displacement correction {change:.3e}); reduce the step")
+                                f"(last displacement correction {worst:.3e}); reduce the step")
             self.loose_steps += 1
-        self.force_evaluations += it
+        self.blade_force_evaluations += int(iterations.sum())
         self.steps += 1
-        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), it
+        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), int(iterations.max())
 
     # the iterations after which a slow convergence refreshes the tangent (a tangent costs ~50 force calls)
     _REFRESH_AFTER = 8
 
-    def _iterations(self, force, tangent, x_pred, v_pred, a, h, j_inv_t):
-        """Reference iterations (numpy, ``force`` and ``tangent`` callables); updates ``a`` in place.
-        Returns (iterations, last displacement correction, max |x| of the last iterate)."""
+    def _iterations(self, force, x_pred, v_pred, a, active, h, j_inv_t, first, last, out) -> bool:
+        """Reference iterations first..last of the ``active`` blades (numpy; ``force`` evaluates all
+        blades, only the active ones are updated); ``a`` and the per-blade arrays of ``out``
+        (iterations, change, x_max, converged, q, q_dot) in place. False if they diverged."""
+        iterations, change, x_max, converged, q_out, qd_out = out
         b, g = self.beta, self.gamma
-        refreshed = False
-        for it in range(1, self.max_iterations + 1):
+        act = active.copy()
+        converged[act] = False
+        for it in range(first, last + 1):
+            if not act.any():
+                break
             x = x_pred + b * h * h * a
             v = v_pred + g * h * a
             q = self.q_steady[None, :] + x @ self.phi.T
@@ -176,44 +210,32 @@ class BladeIntegrator:
             with np.errstate(over="ignore", invalid="ignore"):   # divergence is reported below
                 residual = a @ self.mass_r.T - force(q, qd) @ self.phi
             da = -(residual @ j_inv_t if j_inv_t.ndim == 2 else np.einsum("bi,bij->bj", residual, j_inv_t))
-            a += da
+            a[act] += da[act]
             if not np.all(np.isfinite(a)):
-                raise StepError("blade integration diverged (non-finite accelerations)")
-            # converged when the correction moves the displacements by a negligible amount
-            change = b * h * h * np.max(np.abs(da))
-            x_max = np.max(np.abs(x))
-            if change <= self.tolerance * (1e-3 + x_max):
-                break
-            if it == self._REFRESH_AFTER and tangent is not None and not refreshed:
-                j_inv_t = self._refresh(h, tangent, q, qd)
-                refreshed = True
-        return it, change, x_max
+                return False
+            # a blade has converged when its correction moves its displacements by a negligible amount
+            ch = b * h * h * np.max(np.abs(da), axis=1)
+            xm = np.max(np.abs(x), axis=1)
+            iterations[act], change[act], x_max[act] = it, ch[act], xm[act]
+            q_out[act], qd_out[act] = q[act], qd[act]
+            done = act & (ch <= self.tolerance * (1e-3 + xm))
+            converged[done] = True
+            act &= ~done
+        return True
 
-    def _fused_iterations(self, loads, tangent, x_pred, v_pred, a, h, j_inv_t):
-        """The same iterations in compiled calls (``blade_kernel.BladeLoads.newton``): up to the
-        refresh point, then, if still not converged, the refresh and the rest."""
-        stops = [self._REFRESH_AFTER, self.max_iterations] if tangent is not None else [self.max_iterations]
-        first = 1
-        for k, last in enumerate(stops):
-            it, change, converged, finite, x_max, q, qd = loads.newton(
-                x_pred, v_pred, a, self.beta, self.gamma, h, self.phi, self.q_steady, self.mass_r, j_inv_t,
-                self.tolerance, first, last)
-            if not finite:
-                raise StepError("blade integration diverged (non-finite accelerations)")
-            if converged or k == len(stops) - 1:
-                break
-            j_inv_t = self._refresh(h, tangent, q, qd)
-            first = last + 1
-        return it, change, x_max
-
-    def _refresh(self, h: float, tangent, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Iteration matrices of each blade from the tangent at the current iterate."""
-        K, C = tangent(q, qd)
+    def _refresh(self, h: float, tangent, q: np.ndarray, qd: np.ndarray, blades: np.ndarray) -> np.ndarray:
+        """Iteration matrices of the listed blades from their tangents at the current iterate (the
+        other blades keep theirs)."""
+        K, C = tangent(q, qd, blades)
         # projections as two matrix products (a three-operand einsum loops over all four indices at once)
         Kr = self.phi.T @ K @ self.phi
         Cr = self.phi.T @ C @ self.phi
         J = self.mass_r[None] + self.gamma * h * Cr + self.beta * h * h * Kr
-        inv_t = np.swapaxes(np.linalg.inv(J), -1, -2)
+        inv_t = self._factor_h[1]
+        if inv_t.ndim == 2:
+            inv_t = np.broadcast_to(inv_t, (q.shape[0],) + inv_t.shape)
+        inv_t = inv_t.copy()
+        inv_t[blades] = np.swapaxes(np.linalg.inv(J), -1, -2)
         self._factor_h = (h, inv_t)
-        self.tangent_refreshes += 1
+        self.tangent_refreshes += len(blades)
         return inv_t

@@ -46,12 +46,13 @@ __all__ = ["BladeKernel", "BladeLoads", "COMPILED", "FALLBACK_REASON"]
 _BLOCK_START = np.array([0, 4, 8, 12], dtype=np.int64)
 _BLOCK_SIZE = np.array([4, 4, 4, 3], dtype=np.int64)
 FRAME_NONE, FRAME_DEFORMED, FRAME_UNDEFORMED = 0, 1, 2
+DIFFERENCE_STEP = 1e-7        # forward-difference step of the iteration-matrix tangent (m and rad dofs)
 
 
 # ---------------------------------------------------------------------------------------------
 # triad of Eq. (4) and its closed-form derivatives (structural_operator, section 1b)
 # ---------------------------------------------------------------------------------------------
-@jit
+@jit(inline="always")
 def _triad(a, b, c, theta, T):
     """T_du rows into T (3, 3); returns (h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb)."""
     h2 = a * a + b * b
@@ -73,7 +74,7 @@ def _triad(a, b, c, theta, T):
     return h, lam, inv_h, inv_h * inv_h, inv_lam * inv_lam, cz, sz, cb, sb
 
 
-@jit
+@jit(inline="always")
 def _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT):
     """d T / d k_j (4, 3, 3) (``structural_operator.triad_k_derivatives``)."""
     dz0, dz1 = -b * inv_h2, a * inv_h2
@@ -97,7 +98,7 @@ def _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT):
         dT[3, 2, j] = -T[1, j]
 
 
-@jit
+@jit(inline="always")
 def _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, pa, pb, pc):
     """(zeta'(p), h'(p), beta'(p)) (``structural_operator.triad_rate_scalars``)."""
     dzeta = (a * pb - b * pa) * inv_h2
@@ -106,13 +107,13 @@ def _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, pa, pb, pc):
     return dzeta, dh, dbeta
 
 
-@jit
+@jit(inline="always")
 def _omega(dzeta, dbeta, pt, cz, sz, T):
     """Omega(p) = zeta'(p) e_z - beta'(p) e2 + p_theta s_1 (``triad_angular_velocity``)."""
     return (dbeta * sz + pt * T[0, 0], -dbeta * cz + pt * T[0, 1], dzeta + pt * T[0, 2])
 
 
-@jit
+@jit(inline="always")
 def _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_p, dh_p, db_p,
             ra, rb, rc, dz_r, dh_r, db_r):
     """D_r Omega(p) (``triad_angular_velocity_derivative``)."""
@@ -127,7 +128,7 @@ def _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_p,
             Dz + pt * ds1_z)
 
 
-@jit
+@jit(inline="always")
 def _cross_row(w0, w1, w2, T, i, out, j):
     """out[j] = w x T[i]."""
     out[j, 0] = w1 * T[i, 2] - w2 * T[i, 1]
@@ -138,7 +139,7 @@ def _cross_row(w0, w1, w2, T, i, out, j):
 # ---------------------------------------------------------------------------------------------
 # per-point contributions
 # ---------------------------------------------------------------------------------------------
-@jit
+@jit(inline="always")
 def _fields(S, qe, row):
     """sum over the block of field ``row`` of S[row, j] q_e[start + j] (S: (4, 4) block values)."""
     s0 = _BLOCK_START[row]
@@ -148,7 +149,7 @@ def _fields(S, qe, row):
     return acc
 
 
-@jit
+@jit(inline="always")
 def _structural_point(kin, kin_x, tr, T, tau0, fib, weight, S1, S2, S0, fe):
     """Eq. (17) contribution of one Gauss point, subtracted from fe (15,) (P_S enters f with -)."""
     a, b, c = kin[0], kin[1], kin[2]
@@ -225,11 +226,13 @@ def _structural_point(kin, kin_x, tr, T, tau0, fib, weight, S1, S2, S0, fe):
                 fe[s0 + m] -= weight * (p_k * S0[j, m] + p_kx * S1[j, m])
 
 
-@jit
-def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, fe,
-                    dT, work):
-    """Eqs. (18)-(22) of one inertia point into fe (15,); T, tr, kin: its triad (already computed).
-    ``work`` (5, 3, 3) scratch."""
+@jit(inline="always")
+def _point_load(qe, qde, qdde, with_qdd, S0, S1, x0, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, work):
+    """Position rho (work[3]) and specific load g - a (work[4]) of one inertia point on the basis
+    (1, y0, z0), rotating components (Eq. 19; ``inertial_loads.point_kinematics`` and
+    ``absolute_acceleration_known``): without the E q_ddot part, or with it (``with_qdd``, q_ddot
+    ``qdde``: the whole acceleration). T, tr, kin: the point's triad (already computed);
+    work (5, 3, 3) scratch."""
     a, b, c = kin[0], kin[1], kin[2]
     h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = tr
     disp0 = _fields(S0, qe, 0)
@@ -243,22 +246,32 @@ def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hu
     sr1 = _fields(S1, qde, 1)
     sr2 = _fields(S1, qde, 2)
     kr3 = theta_rate + dr3
-    _triad_dk(T, a, b, c, h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
     dz, dh, db = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sr0, sr1, sr2)
     om0, om1, om2 = _omega(dz, db, kr3, cz, sz, T)
     d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, sr0, sr1, sr2, kr3, dz, dh, db,
                          sr0, sr1, sr2, dz, dh, db)
-    # + Omega(k_ddot) with k_ddot = (0, 0, 0, theta_acc): theta_acc s_1
-    d0 += theta_acc * T[0, 0]
-    d1 += theta_acc * T[0, 1]
-    d2 += theta_acc * T[0, 2]
     pos_u = work[0]
     vel_u = work[1]
     acc_u = work[2]
+    if with_qdd:
+        # + Omega(k_ddot) with k_ddot = B_k q_ddot + (0, 0, 0, theta_acc)
+        ka3 = theta_acc + _fields(S0, qdde, 3)
+        dz2, dh2, db2 = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, _fields(S1, qdde, 0),
+                                      _fields(S1, qdde, 1), _fields(S1, qdde, 2))
+        e0, e1, e2 = _omega(dz2, db2, ka3, cz, sz, T)
+        d0 += e0
+        d1 += e1
+        d2 += e2
+        acc_u[0, 0], acc_u[0, 1], acc_u[0, 2] = _fields(S0, qdde, 0), _fields(S0, qdde, 1), _fields(S0, qdde, 2)
+    else:
+        # + Omega(k_ddot) with k_ddot = (0, 0, 0, theta_acc): theta_acc s_1
+        d0 += theta_acc * T[0, 0]
+        d1 += theta_acc * T[0, 1]
+        d2 += theta_acc * T[0, 2]
+        for m in range(3):
+            acc_u[0, m] = 0.0 * a
     pos_u[0, 0], pos_u[0, 1], pos_u[0, 2] = x0 + disp0, disp1, disp2
     vel_u[0, 0], vel_u[0, 1], vel_u[0, 2] = dr0, dr1, dr2
-    for m in range(3):
-        acc_u[0, m] = 0.0 * a
     for i in range(1, 3):
         for m in range(3):
             pos_u[i, m] = T[i, m]
@@ -297,6 +310,18 @@ def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hu
             load[0, 2] = -(acc2 + hub[2, 2]) + hub[3, 2]
         else:
             load[r, 0], load[r, 1], load[r, 2] = -acc0, -acc1, -acc2
+
+
+@jit(inline="always")
+def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, fe,
+                    dT, work):
+    """Eqs. (18)-(22) of one inertia point into fe (15,); T, tr, kin: its triad (already computed).
+    ``work`` (5, 3, 3) scratch."""
+    _point_load(qe, qde, qde, False, S0, S1, x0, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, work)
+    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = tr
+    _triad_dk(T, kin[0], kin[1], kin[2], h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
+    pos_u = work[0]
+    load = work[4]
     # w_a = mu_ab load_b, then back to undeformed components (w P^T)
     for r in range(3):
         x = mu[r, 0] * load[0, 0] + mu[r, 1] * load[1, 0] + mu[r, 2] * load[2, 0]
@@ -323,7 +348,7 @@ def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hu
                 fe[s0 + m] += g * S0[k, m]
 
 
-@jit
+@jit(inline="always")
 def _airload_station(qe, S0, S1, theta_G, width, force, moment, frame, T, dT, fe):
     """Virtual work of one station's airload into fe (15,) (``_airload_element_loads``)."""
     a = 1.0 + _fields(S1, qe, 0)
@@ -366,8 +391,8 @@ def _airload_station(qe, S0, S1, theta_G, width, force, moment, frame, T, dT, fe
 # element forces of one blade, the assembled force, the tangent
 # ---------------------------------------------------------------------------------------------
 @jit
-def _element_forces(qe, qde, pitch, hub, air, frame, g_elem, g_S, g_par, g_fib, g_mu, p_elem, p_S, p_par, p_mu,
-                    s_elem, s_S, s_par, P, hinge, fe):
+def _element_forces(qe, qde, pitch, hub, air, frame, structural, g_elem, g_S, g_par, g_fib, g_mu, p_elem, p_S, p_par,
+                    p_mu, s_elem, s_S, s_par, P, hinge, fe):
     """Element generalised forces fe (E, 15) of one blade: inertial - structural + airloads.
 
     qe, qde (E, 15) element dofs; pitch (3,) theta_c, rate, acceleration; hub (4, 3) omega, alpha,
@@ -375,7 +400,8 @@ def _element_forces(qe, qde, pitch, hub, air, frame, g_elem, g_S, g_par, g_fib, 
     ``frame``). Gauss points: g_S (NG, 3, 4, 4) block values of N0, N1, N2; g_par (NG, 4) x0,
     weight, twist, twist rate; g_fib (NG, 4, 4) fibre y, z, E dA, G dA; g_mu (NG, 3, 3) mass
     moments times the weight. Point masses p_*: p_S (NP, 2, 4, 4), p_par (NP, 2) x0, twist.
-    Stations s_*: s_S (K, 2, 4, 4), s_par (K, 3) x0, twist, width."""
+    Stations s_*: s_S (K, 2, 4, 4), s_par (K, 3) x0, twist, width. ``structural`` False leaves out
+    the structural loads (which do not depend on q_dot: the damping tangent needs the rest only)."""
     dtype = qe.dtype
     for e in range(fe.shape[0]):
         for m in range(fe.shape[1]):
@@ -401,7 +427,8 @@ def _element_forces(qe, qde, pitch, hub, air, frame, g_elem, g_S, g_par, g_fib, 
         tr = _triad(kin[0], kin[1], kin[2], kin[3], T)
         _inertial_point(q, qde[e], S0, S1, g_par[g, 0], g_mu[g], theta_rate, theta_acc, P, hinge, hub,
                         T, tr, kin, fe[e], dT, work)
-        _structural_point(kin, kin_x, tr, T, g_par[g, 3], g_fib[g], g_par[g, 1], S1, S2, S0, fe[e])
+        if structural:
+            _structural_point(kin, kin_x, tr, T, g_par[g, 3], g_fib[g], g_par[g, 1], S1, S2, S0, fe[e])
     for p in range(p_elem.size):
         e = p_elem[p]
         S0, S1 = p_S[p, 0], p_S[p, 1]
@@ -420,7 +447,7 @@ def _element_forces(qe, qde, pitch, hub, air, frame, g_elem, g_S, g_par, g_fib, 
                              frame, T, dT, fe[e])
 
 
-@jit
+@jit(inline="always")
 def _gather(q, gather, qe):
     n = q.size
     for e in range(gather.shape[0]):
@@ -430,38 +457,48 @@ def _gather(q, gather, qe):
 
 
 @jit
-def blade_force(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
-                p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, out):
-    """Generalised force f (B, n_dof) of ``M q_ddot = f`` into ``out`` (``ElasticBlade.generalized_force``)."""
-    nb, n = q.shape
-    E = gather.shape[0]
-    qe = np.empty((E, 15), dtype=q.dtype)
-    qde = np.empty((E, 15), dtype=q.dtype)
-    fe = np.empty((E, 15), dtype=q.dtype)
-    for b in range(nb):
-        _gather(q[b], gather, qe)
-        _gather(qd[b], gather, qde)
-        _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, g_elem, g_S, g_par, g_fib, g_mu,
-                        p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
-        for i in range(n):
-            out[b, i] = 0.0
-        for e in range(E):
-            for m in range(15):
-                i = gather[e, m]
-                if i < n:
-                    out[b, i] += fe[e, m]
-        for r in range(3):
-            i = root_idx[r]
-            if i >= 0:
-                out[b, i] -= root_k[r] * q[b, i] + root_c[r] * qd[b, i]
+def _force_one(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
+               p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, qe, qde, fe, out):
+    """Generalised force of one blade (n_dof,) into ``out``; qe, qde, fe (E, 15) scratch."""
+    n = q.size
+    _gather(q, gather, qe)
+    _gather(qd, gather, qde)
+    _element_forces(qe, qde, pitch, hub, air, frame, True, g_elem, g_S, g_par, g_fib, g_mu,
+                    p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+    for i in range(n):
+        out[i] = 0.0
+    for e in range(gather.shape[0]):
+        for m in range(15):
+            i = gather[e, m]
+            if i < n:
+                out[i] += fe[e, m]
+    for r in range(3):
+        i = root_idx[r]
+        if i >= 0:
+            out[i] -= root_k[r] * q[i] + root_c[r] * qd[i]
 
 
 @jit
-def blade_tangent(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
-                  p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, K, C):
-    """K = -d f / d q and C = -d f / d q_dot (B, n_dof, n_dof) by the complex step through the element
-    forces, one variant per local dof (``ElasticBlade.tangent_matrices`` with q_ddot None)."""
-    nb, n = q.shape
+def blade_force(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib, g_mu,
+                p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, out):
+    """Generalised force f (B, n_dof) of ``M q_ddot = f`` into ``out`` (``ElasticBlade.generalized_force``)."""
+    E = gather.shape[0]
+    qe = np.empty((E, 15))
+    qde = np.empty((E, 15))
+    fe = np.empty((E, 15))
+    for b in range(q.shape[0]):
+        _force_one(q[b], qd[b], pitch[b], hub[b], air[b], frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par,
+                   g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, qe, qde, fe, out[b])
+
+
+@jit
+def blade_tangent(q, qd, blades, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib,
+                  g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, K, C):
+    """K = -d f / d q and C = -d f / d q_dot (len(blades), n_dof, n_dof) of the listed blades by the
+    complex step through the element forces, one variant per local dof (``ElasticBlade.tangent_matrices``
+    with q_ddot None). The structural loads and the airloads do not depend on q_dot: the C variants
+    leave them out."""
+    n = q.shape[1]
     E = gather.shape[0]
     qe = np.empty((E, 15), dtype=np.complex128)
     qde = np.empty((E, 15), dtype=np.complex128)
@@ -471,7 +508,8 @@ def blade_tangent(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_
     hstep = COMPLEX_STEP
     K[:] = 0.0
     C[:] = 0.0
-    for b in range(nb):
+    for ib in range(blades.size):
+        b = blades[ib]
         for which in range(2):
             for j in range(15):
                 _gather(qc[b], gather, qe)
@@ -481,8 +519,12 @@ def blade_tangent(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_
                         qe[e, j] += 1j * hstep
                     else:
                         qde[e, j] += 1j * hstep
-                _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, g_elem, g_S, g_par, g_fib, g_mu,
-                                p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                if which == 0:
+                    _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, True, g_elem, g_S, g_par, g_fib, g_mu,
+                                    p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                else:
+                    _element_forces(qe, qde, pitch[b], hub[b], air[b], FRAME_NONE, False, g_elem, g_S, g_par, g_fib,
+                                    g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
                 for e in range(E):
                     col = gather[e, j]
                     if col >= n:
@@ -492,136 +534,175 @@ def blade_tangent(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_
                         if row < n:
                             d = -fe[e, m].imag / hstep
                             if which == 0:
-                                K[b, row, col] += d
+                                K[ib, row, col] += d
                             else:
-                                C[b, row, col] += d
+                                C[ib, row, col] += d
         for r in range(3):
             i = root_idx[r]
             if i >= 0:
-                K[b, i, i] += root_k[r]
-                C[b, i, i] += root_c[r]
+                K[ib, i, i] += root_k[r]
+                C[ib, i, i] += root_c[r]
 
 
 @jit
-def newmark_iterations(x_pred, v_pred, a, beta, gamma, h, phi, phi_t, q_steady, mass_r_t, j_inv_t, tolerance, it_first,
-                       it_last, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib,
-                       g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, q_out, qd_out):
-    """Modified Newton iterations it_first..it_last of ``BladeIntegrator.step`` (in place on ``a``).
+def blade_tangent_difference(q, qd, blades, step, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem,
+                             g_S, g_par, g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, K, C):
+    """``blade_tangent`` by forward differences in real arithmetic (element dof j of every element
+    moved by ``step`` at once, as the complex step does): about seven times cheaper than the
+    complex step, with a relative error of about ``step`` (1e-7: the iteration matrix of the modified
+    Newton iterations, whose convergence it leaves as with the exact tangent)."""
+    n = q.shape[1]
+    E = gather.shape[0]
+    qe = np.empty((E, 15))
+    qde = np.empty((E, 15))
+    fe = np.empty((E, 15))
+    base = np.empty((E, 15))
+    base_inertial = np.empty((E, 15))
+    saved = np.empty(E)
+    taken = np.empty(E)
+    K[:] = 0.0
+    C[:] = 0.0
+    for ib in range(blades.size):
+        b = blades[ib]
+        _gather(q[b], gather, qe)
+        _gather(qd[b], gather, qde)
+        _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, True, g_elem, g_S, g_par, g_fib, g_mu,
+                        p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, base)
+        _element_forces(qe, qde, pitch[b], hub[b], air[b], FRAME_NONE, False, g_elem, g_S, g_par, g_fib, g_mu,
+                        p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, base_inertial)
+        for which in range(2):
+            for j in range(15):
+                for e in range(E):
+                    # the step actually taken (x + step - x is not step in floating point)
+                    if which == 0:
+                        saved[e] = qe[e, j]
+                        qe[e, j] = saved[e] + step
+                        taken[e] = qe[e, j] - saved[e]
+                    else:
+                        saved[e] = qde[e, j]
+                        qde[e, j] = saved[e] + step
+                        taken[e] = qde[e, j] - saved[e]
+                if which == 0:
+                    _element_forces(qe, qde, pitch[b], hub[b], air[b], frame, True, g_elem, g_S, g_par, g_fib, g_mu,
+                                    p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                    ref = base
+                else:
+                    _element_forces(qe, qde, pitch[b], hub[b], air[b], FRAME_NONE, False, g_elem, g_S, g_par, g_fib,
+                                    g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                    ref = base_inertial
+                for e in range(E):
+                    if which == 0:
+                        qe[e, j] = saved[e]
+                    else:
+                        qde[e, j] = saved[e]
+                    col = gather[e, j]
+                    if col >= n:
+                        continue
+                    for m in range(15):
+                        row = gather[e, m]
+                        if row < n:
+                            d = -(fe[e, m] - ref[e, m]) / taken[e]
+                            if which == 0:
+                                K[ib, row, col] += d
+                            else:
+                                C[ib, row, col] += d
+        for r in range(3):
+            i = root_idx[r]
+            if i >= 0:
+                K[ib, i, i] += root_k[r]
+                C[ib, i, i] += root_c[r]
+
+
+@jit
+def newmark_iterations(x_pred, v_pred, a, active, beta, gamma, h, phi, phi_t, q_steady, mass_r_t, j_inv_t, tolerance,
+                       it_first, it_last, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par,
+                       g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, iterations, change,
+                       x_max, converged, q_out, qd_out):
+    """Modified Newton iterations it_first..it_last of ``BladeIntegrator.step`` for each ``active`` blade
+    (in place on ``a``; the blades are independent within a sub-step).
 
     x = x_pred + beta h^2 a, v = v_pred + gamma h a, q = q_s + Phi x, q_dot = Phi v; residual
-    M_r a - Phi^T f(q, q_dot); da = -J^-1 residual (j_inv_t (B, n, n) = J^-T per blade). Stops when
-    beta h^2 max|da| <= tolerance (1e-3 + max|x|). Returns (last iteration, its correction, converged,
-    finite, max|x| of the last iterate); q_out, qd_out hold the last iterate's (q, q_dot)."""
+    M_r a - Phi^T f(q, q_dot); da = -J^-1 residual (j_inv_t (B, n, n) = J^-T per blade). A blade stops
+    when beta h^2 max|da| <= tolerance (1e-3 + max|x|). Per blade: iterations (the last one done),
+    change (its correction), x_max (max|x| of its last iterate), converged; q_out, qd_out hold the last
+    iterate's (q, q_dot). Returns False if an acceleration became non-finite."""
     nb, nm = a.shape
     nd = q_steady.size
-    f = np.empty((nb, nd))
-    x = np.empty((nb, nm))
-    v = np.empty((nb, nm))
+    E = gather.shape[0]
+    qe = np.empty((E, 15))
+    qde = np.empty((E, 15))
+    fe = np.empty((E, 15))
+    f = np.empty(nd)
+    x = np.empty(nm)
+    v = np.empty(nm)
     bh2 = beta * h * h
     gh = gamma * h
-    change = 0.0
-    it = it_first
-    for it in range(it_first, it_last + 1):
-        xmax = 0.0
-        for b in range(nb):
+    for b in range(nb):
+        if not active[b]:
+            continue
+        converged[b] = False
+        for it in range(it_first, it_last + 1):
+            xm = 0.0
             for i in range(nm):
-                x[b, i] = x_pred[b, i] + bh2 * a[b, i]
-                v[b, i] = v_pred[b, i] + gh * a[b, i]
-                if abs(x[b, i]) > xmax:
-                    xmax = abs(x[b, i])
-        q_out[:] = np.dot(x, phi_t)
-        qd_out[:] = np.dot(v, phi_t)
-        for b in range(nb):
+                x[i] = x_pred[b, i] + bh2 * a[b, i]
+                v[i] = v_pred[b, i] + gh * a[b, i]
+                if abs(x[i]) > xm:
+                    xm = abs(x[i])
+            qb = q_out[b]
+            qdb = qd_out[b]
             for i in range(nd):
-                q_out[b, i] += q_steady[i]
-        blade_force(q_out, qd_out, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par,
-                    g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, f)
-        residual = np.dot(a, mass_r_t) - np.dot(f, phi)
-        amax = 0.0
-        finite = True
-        for b in range(nb):
-            da = -np.dot(residual[b], j_inv_t[b])
+                qb[i] = q_steady[i]
+                qdb[i] = 0.0
+            for k in range(nm):
+                xk, vk = x[k], v[k]
+                for i in range(nd):
+                    qb[i] += xk * phi_t[k, i]
+                    qdb[i] += vk * phi_t[k, i]
+            _force_one(qb, qdb, pitch[b], hub[b], air[b], frame, gather, root_idx, root_k, root_c, g_elem, g_S,
+                       g_par, g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, qe, qde, fe, f)
+            residual = np.dot(a[b], mass_r_t) - np.dot(f, phi)
+            da = -np.dot(residual, j_inv_t[b])
+            amax = 0.0
             for i in range(nm):
                 a[b, i] += da[i]
                 if not np.isfinite(a[b, i]):
-                    finite = False
+                    return False
                 if abs(da[i]) > amax:
                     amax = abs(da[i])
-        if not finite:
-            return it, np.inf, False, False, xmax
-        change = bh2 * amax
-        if change <= tolerance * (1e-3 + xmax):
-            return it, change, True, True, xmax
-    return it, change, False, True, xmax
+            iterations[b] = it
+            change[b] = bh2 * amax
+            x_max[b] = xm
+            if change[b] <= tolerance * (1e-3 + xm):
+                converged[b] = True
+                break
+    return True
 
 
-@jit
-def _root_loads_point(qe, qde, qdde, S0, S1, x0, mu, theta_G, theta_rate, theta_acc, P, hinge, hub, T, out):
-    """Force and moment about the hub centre of one inertia point's mu (g - a) with the whole
-    relative acceleration (q_ddot included); adds to out (2, 3)."""
-    a = 1.0 + _fields(S1, qe, 0)
-    b = _fields(S1, qe, 1)
-    c = _fields(S1, qe, 2)
-    theta = theta_G + _fields(S0, qe, 3)
-    h, lam, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb = _triad(a, b, c, theta, T)
-    d = np.empty(4)
-    dr = np.empty(4)
-    dd = np.empty(4)
-    sr = np.empty(3)
-    sa = np.empty(3)
-    for i in range(4):
-        d[i] = _fields(S0, qe, i)
-        dr[i] = _fields(S0, qde, i)
-        dd[i] = _fields(S0, qdde, i)
-    for i in range(3):
-        sr[i] = _fields(S1, qde, i)
-        sa[i] = _fields(S1, qdde, i)
-    kr3 = theta_rate + dr[3]
-    ka3 = theta_acc + dd[3]
-    dz, dh, db = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sr[0], sr[1], sr[2])
-    om0, om1, om2 = _omega(dz, db, kr3, cz, sz, T)
-    d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, sr[0], sr[1], sr[2], kr3, dz, dh, db,
-                         sr[0], sr[1], sr[2], dz, dh, db)
-    dz2, dh2, db2 = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, sa[0], sa[1], sa[2])
-    e0, e1, e2 = _omega(dz2, db2, ka3, cz, sz, T)
-    d0 += e0
-    d1 += e1
-    d2 += e2
-    pos_u = np.empty((3, 3))
-    vel_u = np.empty((3, 3))
-    acc_u = np.empty((3, 3))
-    pos_u[0, 0], pos_u[0, 1], pos_u[0, 2] = x0 + d[0], d[1], d[2]
-    vel_u[0, 0], vel_u[0, 1], vel_u[0, 2] = dr[0], dr[1], dr[2]
-    acc_u[0, 0], acc_u[0, 1], acc_u[0, 2] = dd[0], dd[1], dd[2]
-    for i in range(1, 3):
-        for m in range(3):
-            pos_u[i, m] = T[i, m]
-        _cross_row(om0, om1, om2, T, i, vel_u, i)
-        _cross_row(d0, d1, d2, T, i, acc_u, i)
-        acc_u[i, 0] += om1 * vel_u[i, 2] - om2 * vel_u[i, 1]
-        acc_u[i, 1] += om2 * vel_u[i, 0] - om0 * vel_u[i, 2]
-        acc_u[i, 2] += om0 * vel_u[i, 1] - om1 * vel_u[i, 0]
-    rho = pos_u @ P
-    rho[0, 0] += hinge
-    vel = vel_u @ P
-    ak = acc_u @ P
-    w = hub[0]
-    al = hub[1]
-    load = np.empty((3, 3))
+@jit(inline="always")
+def _resultant_point(qe, qde, qdde, S0, S1, x0, mu, theta_G, theta_rate, theta_acc, P, hinge, hub, T, kin, work,
+                     out):
+    """Force sum_b mu_0b (g - a)_b and moment about the hub centre sum_a rho_a x (mu (g - a))_a of one
+    inertia point with the whole relative acceleration (q_ddot included), added to out (2, 3)
+    (``inertial_loads.resultant_load``)."""
+    kin[0] = 1.0 + _fields(S1, qe, 0)
+    kin[1] = _fields(S1, qe, 1)
+    kin[2] = _fields(S1, qe, 2)
+    kin[3] = theta_G + _fields(S0, qe, 3)
+    tr = _triad(kin[0], kin[1], kin[2], kin[3], T)
+    _point_load(qe, qde, qdde, True, S0, S1, x0, theta_rate, theta_acc, P, hinge, hub, T, tr, kin, work)
+    rho = work[3]
+    load = work[4]
     for r in range(3):
-        p = rho[r]
-        wr = np.cross(w, p)
-        acc = np.cross(al, p) + np.cross(w, wr) + 2.0 * np.cross(w, vel[r]) + ak[r]
+        x = mu[r, 0] * load[0, 0] + mu[r, 1] * load[1, 0] + mu[r, 2] * load[2, 0]
+        y = mu[r, 0] * load[0, 1] + mu[r, 1] * load[1, 1] + mu[r, 2] * load[2, 1]
+        z = mu[r, 0] * load[0, 2] + mu[r, 1] * load[1, 2] + mu[r, 2] * load[2, 2]
         if r == 0:
-            acc = acc + hub[2]
-            load[r] = -acc + hub[3]
-        else:
-            load[r] = -acc
-    wv = mu @ load
-    for m in range(3):
-        out[0, m] += wv[0, m]
-    for r in range(3):
-        out[1] += np.cross(rho[r], wv[r])
+            out[0, 0] += x
+            out[0, 1] += y
+            out[0, 2] += z
+        out[1, 0] += rho[r, 1] * z - rho[r, 2] * y
+        out[1, 1] += rho[r, 2] * x - rho[r, 0] * z
+        out[1, 2] += rho[r, 0] * y - rho[r, 1] * x
 
 
 @jit
@@ -635,47 +716,103 @@ def blade_root_loads(q, qd, qdd, pitch, hub, air, frame, gather, g_elem, g_S, g_
     qde = np.empty((E, 15))
     qdde = np.empty((E, 15))
     T = np.empty((3, 3))
+    work = np.empty((5, 3, 3))
+    kin = np.empty(4)
     out[:] = 0.0
     for b in range(nb):
         _gather(q[b], gather, qe)
         _gather(qd[b], gather, qde)
         _gather(qdd[b], gather, qdde)
         tc, trate, tacc = pitch[b, 0], pitch[b, 1], pitch[b, 2]
+        ob = out[b]
         for g in range(g_elem.size):
             e = g_elem[g]
-            _root_loads_point(qe[e], qde[e], qdde[e], g_S[g, 0], g_S[g, 1], g_par[g, 0], g_mu[g], tc + g_par[g, 2],
-                              trate, tacc, P, hinge, hub[b], T, out[b])
+            _resultant_point(qe[e], qde[e], qdde[e], g_S[g, 0], g_S[g, 1], g_par[g, 0], g_mu[g], tc + g_par[g, 2],
+                             trate, tacc, P, hinge, hub[b], T, kin, work, ob)
         for p in range(p_elem.size):
             e = p_elem[p]
-            _root_loads_point(qe[e], qde[e], qdde[e], p_S[p, 0], p_S[p, 1], p_par[p, 0], p_mu[p], tc + p_par[p, 1],
-                              trate, tacc, P, hinge, hub[b], T, out[b])
+            _resultant_point(qe[e], qde[e], qdde[e], p_S[p, 0], p_S[p, 1], p_par[p, 0], p_mu[p], tc + p_par[p, 1],
+                             trate, tacc, P, hinge, hub[b], T, kin, work, ob)
         if frame != FRAME_NONE:
             for k in range(s_elem.size):
                 e = s_elem[k]
                 S0, S1 = s_S[k, 0], s_S[k, 1]
                 qk = qe[e]
-                a = 1.0 + _fields(S1, qk, 0)
-                bb = _fields(S1, qk, 1)
-                c = _fields(S1, qk, 2)
-                _triad(a, bb, c, tc + s_par[k, 1] + _fields(S0, qk, 3), T)
-                pos = np.empty(3)
-                pos[0] = s_par[k, 0] + _fields(S0, qk, 0)
-                pos[1] = _fields(S0, qk, 1)
-                pos[2] = _fields(S0, qk, 2)
-                pos = pos @ P
-                pos[0] += hinge
+                _triad(1.0 + _fields(S1, qk, 0), _fields(S1, qk, 1), _fields(S1, qk, 2),
+                       tc + s_par[k, 1] + _fields(S0, qk, 3), T)
+                u0 = s_par[k, 0] + _fields(S0, qk, 0)
+                u1 = _fields(S0, qk, 1)
+                u2 = _fields(S0, qk, 2)
                 force, moment = air[b, k, 0], air[b, k, 1]
+                # force and moment in undeformed components, then (with the position) rotating ones
                 if frame == FRAME_DEFORMED:
-                    f_u = force @ T
-                    m_d = moment.copy()
+                    f0 = force[0] * T[0, 0] + force[1] * T[1, 0] + force[2] * T[2, 0]
+                    f1 = force[0] * T[0, 1] + force[1] * T[1, 1] + force[2] * T[2, 1]
+                    f2 = force[0] * T[0, 2] + force[1] * T[1, 2] + force[2] * T[2, 2]
+                    m0 = moment[0] * T[0, 0] + moment[1] * T[1, 0] + moment[2] * T[2, 0]
+                    m1 = moment[0] * T[0, 1] + moment[1] * T[1, 1] + moment[2] * T[2, 1]
+                    m2 = moment[0] * T[0, 2] + moment[1] * T[1, 2] + moment[2] * T[2, 2]
                 else:
-                    f_u = force.copy()
-                    m_d = T @ moment
-                f_r = f_u @ P
-                m_r = (m_d @ T) @ P
+                    f0, f1, f2 = force[0], force[1], force[2]
+                    m0, m1, m2 = moment[0], moment[1], moment[2]
+                pr0 = u0 * P[0, 0] + u1 * P[1, 0] + u2 * P[2, 0] + hinge
+                pr1 = u0 * P[0, 1] + u1 * P[1, 1] + u2 * P[2, 1]
+                pr2 = u0 * P[0, 2] + u1 * P[1, 2] + u2 * P[2, 2]
+                fr0 = f0 * P[0, 0] + f1 * P[1, 0] + f2 * P[2, 0]
+                fr1 = f0 * P[0, 1] + f1 * P[1, 1] + f2 * P[2, 1]
+                fr2 = f0 * P[0, 2] + f1 * P[1, 2] + f2 * P[2, 2]
+                mr0 = m0 * P[0, 0] + m1 * P[1, 0] + m2 * P[2, 0]
+                mr1 = m0 * P[0, 1] + m1 * P[1, 1] + m2 * P[2, 1]
+                mr2 = m0 * P[0, 2] + m1 * P[1, 2] + m2 * P[2, 2]
                 width = s_par[k, 2]
-                out[b, 0] += width * f_r
-                out[b, 1] += width * (np.cross(pos, f_r) + m_r)
+                ob[0, 0] += width * fr0
+                ob[0, 1] += width * fr1
+                ob[0, 2] += width * fr2
+                ob[1, 0] += width * ((pr1 * fr2 - pr2 * fr1) + mr0)
+                ob[1, 1] += width * ((pr2 * fr0 - pr0 * fr2) + mr1)
+                ob[1, 2] += width * ((pr0 * fr1 - pr1 * fr0) + mr2)
+
+
+@jit
+def blade_section_kinematics(q, qd, pitch, hub_vw, gather, s_elem, s_S, s_par, P, hinge, pos, vel, vabs, T, T_dr, phi,
+                             phi_rate):
+    """Elastic-axis kinematics at the stations (``ElasticBlade.section_kinematics``): position and
+    velocity relative to the rotating frame (rotating components), the absolute velocity of Eq. (25)
+    with the hub velocity and angular velocity hub_vw (B, 2, 3), T_du, T_dr = T_du P, the elastic
+    twist and its rate; pitch (B, >= 1) theta_c first."""
+    nb = q.shape[0]
+    E = gather.shape[0]
+    qe = np.empty((E, 15))
+    qde = np.empty((E, 15))
+    for b in range(nb):
+        _gather(q[b], gather, qe)
+        _gather(qd[b], gather, qde)
+        w0, w1, w2 = hub_vw[b, 1, 0], hub_vw[b, 1, 1], hub_vw[b, 1, 2]
+        for k in range(s_elem.size):
+            e = s_elem[k]
+            S0, S1 = s_S[k, 0], s_S[k, 1]
+            qk, qdk = qe[e], qde[e]
+            Tk = T[b, k]
+            _triad(1.0 + _fields(S1, qk, 0), _fields(S1, qk, 1), _fields(S1, qk, 2),
+                   pitch[b, 0] + s_par[k, 1] + _fields(S0, qk, 3), Tk)
+            u0 = s_par[k, 0] + _fields(S0, qk, 0)
+            u1 = _fields(S0, qk, 1)
+            u2 = _fields(S0, qk, 2)
+            d0 = _fields(S0, qdk, 0)
+            d1 = _fields(S0, qdk, 1)
+            d2 = _fields(S0, qdk, 2)
+            for c in range(3):
+                pos[b, k, c] = u0 * P[0, c] + u1 * P[1, c] + u2 * P[2, c]
+                vel[b, k, c] = d0 * P[0, c] + d1 * P[1, c] + d2 * P[2, c]
+                for i in range(3):
+                    T_dr[b, k, i, c] = Tk[i, 0] * P[0, c] + Tk[i, 1] * P[1, c] + Tk[i, 2] * P[2, c]
+            pos[b, k, 0] += hinge
+            p0, p1, p2 = pos[b, k, 0], pos[b, k, 1], pos[b, k, 2]
+            vabs[b, k, 0] = hub_vw[b, 0, 0] + (w1 * p2 - w2 * p1) + vel[b, k, 0]
+            vabs[b, k, 1] = hub_vw[b, 0, 1] + (w2 * p0 - w0 * p2) + vel[b, k, 1]
+            vabs[b, k, 2] = hub_vw[b, 0, 2] + (w0 * p1 - w1 * p0) + vel[b, k, 2]
+            phi[b, k] = _fields(S0, qk, 3)
+            phi_rate[b, k] = _fields(S0, qdk, 3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -690,9 +827,16 @@ def _blocks(N: np.ndarray) -> np.ndarray:
 
 
 class BladeKernel:
-    """Constant arrays of an ``ElasticBlade`` laid out for the compiled kernels."""
+    """Constant arrays of an ``ElasticBlade`` laid out for the compiled kernels.
 
-    def __init__(self, blade):
+    ``tangent_method``: how ``BladeLoads.tangent`` (the refresh of the Newton iteration matrix)
+    differentiates: "difference" (forward differences, the default: the iteration matrix needs no
+    more) or "complex-step" (exact to round-off, as the reference ``ElasticBlade.tangent_matrices``)."""
+
+    def __init__(self, blade, tangent_method: str = "difference"):
+        if tangent_method not in ("difference", "complex-step"):
+            raise ValueError(f"tangent_method = {tangent_method!r}: must be 'difference' or 'complex-step'")
+        self.tangent_method = tangent_method
         self.blade = blade
         d = blade.definition
         E = blade.mesh.n_elements
@@ -724,24 +868,37 @@ class BladeKernel:
         self.root_k = np.array([d.flap_hinge_stiffness if hinged else 0.0, d.lag_hinge_stiffness if hinged else 0.0,
                                 d.pitch_link_stiffness if spring else 0.0])
         self.root_c = np.array([0.0, d.lag_damper if hinged else 0.0, 0.0])
-        self._stations_key = None
-        self.set_stations(np.zeros(0), np.zeros(0))
+        self._station_cache: dict = {}
+        self.no_stations = (np.zeros(0, dtype=np.int64), np.zeros((0, 2, 4, 4)), np.zeros((0, 3)))
 
-    def set_stations(self, r, width) -> None:
-        """Station layout (r (K,) m, width (K,) m) of the airloads (kept until the stations change)."""
+    def stations(self, r, width):
+        """(element, block shape functions (K, 2, 4, 4), (x0, twist, width) (K, 3)) of stations r (K,) m
+        with strip widths ``width`` (None: ``ElasticBlade._stations``' midpoints); cached by value."""
         key = (np.asarray(r, dtype=float).tobytes(), None if width is None else np.asarray(width, dtype=float).tobytes())
-        if key == self._stations_key:
-            return
-        if np.size(r) == 0:
-            self.s_elem = np.zeros(0, dtype=np.int64)
-            self.s_S = np.zeros((0, 2, 4, 4))
-            self.s_par = np.zeros((0, 3))
-        else:
+        hit = self._station_cache.get(key)
+        if hit is None:
             r, width, e, N0, N1, twist = self.blade._stations(r, width)
-            self.s_elem = e.astype(np.int64)
-            self.s_S = np.ascontiguousarray(np.stack([_blocks(N0), _blocks(N1)], 1))
-            self.s_par = np.ascontiguousarray(np.stack([r - self.hinge, twist, width], -1))
-        self._stations_key = key
+            hit = (e.astype(np.int64), np.ascontiguousarray(np.stack([_blocks(N0), _blocks(N1)], 1)),
+                   np.ascontiguousarray(np.stack([r - self.hinge, twist, width], -1)))
+            if len(self._station_cache) > 16:
+                self._station_cache.clear()
+            self._station_cache[key] = hit
+        return hit
+
+    def section_kinematics(self, q, qd, r, pitch, hubR):
+        """``ElasticBlade.section_kinematics`` at stations r (K,) m: position, velocity,
+        velocity_absolute (None without ``hubR``), T_du, T_dr, elastic twist and its rate, (B, K, ...);
+        pitch (B, 2) theta_c and its rate."""
+        s_elem, s_S, s_par = self.stations(r, np.ones(np.size(r)))
+        nb, K = q.shape[0], s_elem.size
+        pos, vel, vabs = np.empty((nb, K, 3)), np.empty((nb, K, 3)), np.empty((nb, K, 3))
+        T, T_dr = np.empty((nb, K, 3, 3)), np.empty((nb, K, 3, 3))
+        phi, phi_rate = np.empty((nb, K)), np.empty((nb, K))
+        hv = np.zeros((nb, 2, 3)) if hubR is None else np.ascontiguousarray(np.stack([hubR.velocity, hubR.omega], 1))
+        blade_section_kinematics(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
+                                 np.ascontiguousarray(pitch, dtype=float), hv, self.gather, s_elem, s_S, s_par,
+                                 self.P, self.hinge, pos, vel, vabs, T, T_dr, phi, phi_rate)
+        return pos, vel, (None if hubR is None else vabs), T, T_dr, phi, phi_rate
 
     def loads(self, hubR, pitch, airloads: SectionAirloads | None) -> "BladeLoads":
         return BladeLoads(self, hubR, pitch, airloads)
@@ -763,11 +920,12 @@ class BladeLoads:
         if airloads is None:
             self.frame = FRAME_NONE
             self.air = np.zeros((nb, 0, 2, 3))
+            stations = kernel.no_stations
         else:
             if airloads.frame not in ("deformed", "undeformed"):
                 raise ValueError(f"SectionAirloads.frame = {airloads.frame!r}: must be 'deformed' or 'undeformed'")
-            kernel.set_stations(airloads.r, airloads.width)
-            K = kernel.s_elem.size
+            stations = kernel.stations(airloads.r, airloads.width)
+            K = stations[0].size
             force = np.asarray(airloads.force, dtype=float)
             if force.shape != (nb, K, 3):
                 raise ValueError(f"SectionAirloads.force has shape {force.shape}; must be ({nb}, {K}, 3)")
@@ -779,7 +937,8 @@ class BladeLoads:
         k = kernel
         self._common = (self.pitch, self.hub, self.air, self.frame, k.gather, k.root_idx, k.root_k, k.root_c,
                         k.g_elem, k.g_S, k.g_par, k.g_fib, k.g_mu, k.p_elem, k.p_S, k.p_par, k.p_mu,
-                        k.s_elem, k.s_S, k.s_par, k.P, k.hinge)
+                        *stations, k.P, k.hinge)
+        self._stations = stations
         self.evaluations = 0
 
     def force(self, q, qd) -> np.ndarray:
@@ -792,30 +951,34 @@ class BladeLoads:
 
     __call__ = force
 
-    def tangent(self, q, qd):
+    def tangent(self, q, qd, blades=None, method=None):
+        """(K, C) of the listed blades (default all), each (len(blades), n_dof, n_dof); ``method``
+        "difference" or "complex-step" (default: the kernel's ``tangent_method``)."""
         q = np.ascontiguousarray(q, dtype=float)
         qd = np.ascontiguousarray(qd, dtype=float)
         nb, n = q.shape
-        K = np.empty((nb, n, n))
-        C = np.empty((nb, n, n))
-        blade_tangent(q, qd, *self._common, K, C)
+        blades = np.arange(nb) if blades is None else np.asarray(blades, dtype=np.int64).ravel()
+        K = np.empty((blades.size, n, n))
+        C = np.empty((blades.size, n, n))
+        method = self.k.tangent_method if method is None else method
+        if method == "complex-step":
+            blade_tangent(q, qd, blades, *self._common, K, C)
+        elif method == "difference":
+            blade_tangent_difference(q, qd, blades, DIFFERENCE_STEP, *self._common, K, C)
+        else:
+            raise ValueError(f"tangent method = {method!r}: must be 'difference' or 'complex-step'")
         return K, C
 
-    def newton(self, x_pred, v_pred, a, beta, gamma, h, phi, q_steady, mass_r, j_inv_t, tolerance, it_first, it_last):
-        """Iterations it_first..it_last on ``a`` (in place); returns (iteration, change, converged, finite,
-        max |x|, q, q_dot of the last iterate)."""
+    def newton(self, x_pred, v_pred, a, active, beta, gamma, h, basis, j_inv_t, tolerance, it_first, it_last, out):
+        """Iterations it_first..it_last of the ``active`` blades on ``a`` (in place); ``basis`` =
+        (Phi, Phi^T, q_s, M_r^T) as C-contiguous arrays; ``out`` holds the per-blade arrays iterations,
+        change, x_max, converged, q, q_dot (``newmark_iterations``). False if the iterations diverged."""
         nb = a.shape[0]
         if j_inv_t.ndim == 2:
             j_inv_t = np.broadcast_to(j_inv_t, (nb,) + j_inv_t.shape)
-        q = np.empty((nb, q_steady.size))
-        qd = np.empty_like(q)
-        it, change, converged, finite, x_max = newmark_iterations(
-            np.ascontiguousarray(x_pred), np.ascontiguousarray(v_pred), a, float(beta), float(gamma), float(h),
-            np.ascontiguousarray(phi), np.ascontiguousarray(phi.T), np.ascontiguousarray(q_steady),
-            np.ascontiguousarray(mass_r.T),
-            np.ascontiguousarray(j_inv_t), float(tolerance), int(it_first), int(it_last), *self._common, q, qd)
-        self.evaluations += it - it_first + 1
-        return it, change, converged, finite, x_max, q, qd
+        return newmark_iterations(x_pred, v_pred, a, active, float(beta), float(gamma), float(h), *basis,
+                                  np.ascontiguousarray(j_inv_t), float(tolerance), int(it_first), int(it_last),
+                                  *self._common, *out)
 
     def root_loads(self, q, qd, qdd):
         """(F, M) (B, 3) each, rotating frame of each blade (``ElasticBlade.root_loads``)."""
@@ -824,5 +987,5 @@ class BladeLoads:
         blade_root_loads(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
                          np.ascontiguousarray(qdd, dtype=float), self.pitch, self.hub, self.air, self.frame,
                          k.gather, k.g_elem, k.g_S, k.g_par, k.g_mu, k.p_elem, k.p_S, k.p_par, k.p_mu,
-                         k.s_elem, k.s_S, k.s_par, k.P, k.hinge, out)
+                         *self._stations, k.P, k.hinge, out)
         return out[:, 0], out[:, 1]

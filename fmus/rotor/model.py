@@ -260,11 +260,11 @@ class RotorModel(ComponentModel):
         return f"rotor blades: reference numpy path, about 10 times slower ({reason})"
 
     @property
-    def force_evaluations(self) -> tuple[int, int]:
-        """(blade force evaluations, blade sub-steps) since the start."""
+    def force_evaluations(self) -> tuple[float, int]:
+        """(force evaluations of all blades, i.e. blade evaluations / blades; sub-steps) since the start."""
         if self._integrator is None:
-            return 0, 0
-        return self._integrator.force_evaluations, self._integrator.steps
+            return 0.0, 0
+        return self._integrator.blade_force_evaluations / self.n_blades, self._integrator.steps
 
     @property
     def loose_newton_steps(self) -> int:
@@ -308,14 +308,16 @@ class RotorModel(ComponentModel):
         def force(q, qd):
             return blade.generalized_force(q, qd, t, hub, pitch, loads, rate, acc)
 
-        def tangent(q, qd):
-            return blade.tangent_matrices(q, qd, None, t, hub, pitch, loads, rate, acc)
+        def tangent(q, qd, blades):
+            K, C = blade.tangent_matrices(q, qd, None, t, hub, pitch, loads, rate, acc)
+            return K[blades], C[blades]
 
         return force, tangent
 
     def _start(self) -> None:
         """Steady deflection, basis and tangents at the current collective; aero states at rest."""
         b = self.blade
+        b.compiled_kernels = self._kernel if self.use_compiled_kernels else None
         pitch0 = float(self.theta[0])
         if self.blade_basis == "rigid":
             q_s = np.zeros(b.n_dof)
