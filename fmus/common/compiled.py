@@ -65,7 +65,11 @@ def _content_digest(path: str) -> str:
         return hashlib.sha256(fh.read()).hexdigest()[:24]
 
 
+ContentCacheLocator = None     # the locator class once installed (numba present)
+
+
 def _install_locator() -> None:
+    global ContentCacheLocator
     from numba.core import caching  # noqa: PLC0415
 
     class ContentCacheLocator(caching.UserProvidedCacheLocator):
@@ -87,7 +91,10 @@ def _install_locator() -> None:
                 return None
             return self
 
-    if not any(c.__name__ == "ContentCacheLocator" for c in caching.CacheImpl._locator_classes):
+    installed = [c for c in caching.CacheImpl._locator_classes if c.__name__ == "ContentCacheLocator"]
+    if installed:       # another copy of this module (an FMU namespace) was first: use its class
+        ContentCacheLocator = installed[0]
+    else:
         caching.CacheImpl._locator_classes.insert(0, ContentCacheLocator)
 
 
