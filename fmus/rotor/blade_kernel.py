@@ -914,9 +914,11 @@ class BladeLoads:
     def __init__(self, kernel: BladeKernel, hubR, pitch, airloads: SectionAirloads | None):
         self.k = kernel
         nb = kernel.blade.n_blades
-        self.hub = np.ascontiguousarray(np.stack([hubR.omega, hubR.alpha, hubR.acceleration, hubR.gravity], 1),
-                                        dtype=float)
-        self.pitch = np.ascontiguousarray(np.stack([np.broadcast_to(np.asarray(p, dtype=float), (nb,)) for p in pitch], -1))
+        self.hub = np.empty((nb, 4, 3))
+        self.hub[:, 0], self.hub[:, 1], self.hub[:, 2], self.hub[:, 3] = (hubR.omega, hubR.alpha, hubR.acceleration,
+                                                                          hubR.gravity)
+        self.pitch = np.empty((nb, 3))
+        self.pitch[:, 0], self.pitch[:, 1], self.pitch[:, 2] = pitch
         if airloads is None:
             self.frame = FRAME_NONE
             self.air = np.zeros((nb, 0, 2, 3))
@@ -933,7 +935,8 @@ class BladeLoads:
             if moment.shape != (nb, K, 3):
                 raise ValueError(f"SectionAirloads.moment has shape {moment.shape}; must be ({nb}, {K}, 3)")
             self.frame = FRAME_DEFORMED if airloads.frame == "deformed" else FRAME_UNDEFORMED
-            self.air = np.ascontiguousarray(np.stack([force, moment], 2))
+            self.air = np.empty((nb, K, 2, 3))
+            self.air[:, :, 0], self.air[:, :, 1] = force, moment
         k = kernel
         self._common = (self.pitch, self.hub, self.air, self.frame, k.gather, k.root_idx, k.root_k, k.root_c,
                         k.g_elem, k.g_S, k.g_par, k.g_fib, k.g_mu, k.p_elem, k.p_S, k.p_par, k.p_mu,

@@ -75,16 +75,22 @@ def hub_in_rotating_frame(hub: HubKinematics, azimuth: np.ndarray, rotor_speed: 
     """Resolve the shaft-frame hub kinematics in the rotating frame of each blade."""
     C = dcm_rotating_from_shaft(np.asarray(azimuth, dtype=float))
     n = C.shape[0]
-
-    def rot(v):
-        v = np.broadcast_to(np.asarray(v, dtype=float), (n, 3))
-        return np.einsum("bij,bj->bi", C, v)
-
-    w_hub = rot(hub.angular_velocity)
-    spin = np.array([0.0, 0.0, rotor_speed])
-    return RotatingHub(velocity=rot(hub.velocity), omega=w_hub + spin,
-                       alpha=rot(hub.angular_acceleration) + np.cross(w_hub, spin),
-                       acceleration=rot(hub.acceleration), gravity=rot(hub.gravity), C_rs=C)
+    # the five vectors rotated at once: C_rs has rows (c, s, 0), (-s, c, 0), (0, 0, 1)
+    v = np.empty((5, n, 3))
+    for k, name in enumerate(("velocity", "angular_velocity", "angular_acceleration", "acceleration", "gravity")):
+        v[k] = np.asarray(getattr(hub, name), dtype=float)
+    c, s = C[:, 0, 0], C[:, 0, 1]
+    r = np.empty_like(v)
+    r[..., 0] = c * v[..., 0] + s * v[..., 1]
+    r[..., 1] = c * v[..., 1] - s * v[..., 0]
+    r[..., 2] = v[..., 2]
+    w_hub = r[1]
+    omega = w_hub.copy()
+    omega[:, 2] += rotor_speed
+    alpha = r[2].copy()            # + w_hub x (0, 0, Omega) = Omega (w_y, -w_x, 0)
+    alpha[:, 0] += w_hub[:, 1] * rotor_speed
+    alpha[:, 1] -= w_hub[:, 0] * rotor_speed
+    return RotatingHub(velocity=r[0], omega=omega, alpha=alpha, acceleration=r[3], gravity=r[4], C_rs=C)
 
 
 def precone_matrix(precone: float) -> np.ndarray:
