@@ -129,6 +129,13 @@ def _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_p,
 
 
 @jit(inline="always")
+def _is_identity(P):
+    """True for the precone matrix of a zero precone (P[1, 1] = 1 and the y-row and column are zero
+    by construction)."""
+    return P[0, 0] == 1.0 and P[2, 2] == 1.0 and P[0, 2] == 0.0 and P[2, 0] == 0.0
+
+
+@jit(inline="always")
 def _cross_row(w0, w1, w2, T, i, out, j):
     """out[j] = w x T[i]."""
     out[j, 0] = w1 * T[i, 2] - w2 * T[i, 1]
@@ -195,14 +202,45 @@ def _structural_point(kin, kin_x, tr, T, tau0, fib, weight, S1, S2, S0, fe):
     n1, n2, n3 = M2, -M1, M0
     inv_lam = 1.0 / lam
     for j in range(4):
-        ra = 1.0 if j == 0 else 0.0
-        rb = 1.0 if j == 1 else 0.0
-        rc = 1.0 if j == 2 else 0.0
-        rt = 1.0 if j == 3 else 0.0
-        dz_r, dh_r, db_r = _rate_scalars(a, b, c, h, inv_h, inv_h2, inv_lam2, ra, rb, rc)
-        u0, u1, u2 = _omega(dz_r, db_r, rt, cz, sz, T)                      # Omega(e_j)
-        d0, d1, d2 = _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_x, dh_x, db_x,
-                             ra, rb, rc, dz_r, dh_r, db_r)                  # D_j omega_x
+        # Omega(e_j) and D_j omega_x for the unit direction e_j, the closed forms of
+        # _rate_scalars / _omega / _domega with its zero entries dropped
+        if j == 3:                                   # theta_1: Omega = s_1, D_j omega_x = 0
+            u0, u1, u2 = T[0, 0], T[0, 1], T[0, 2]
+            d0 = d1 = d2 = 0.0 * a
+            gk0 = 0.0 * a
+        elif j == 2:                                 # w_x
+            db_r = h * inv_lam2
+            u0, u1, u2 = db_r * sz, -db_r * cz, 0.0 * a
+            Db = (-dh_x) * inv_lam2 - 2.0 * db_x * c * inv_lam2
+            ds1_x = -(db_r * sb * cz)
+            ds1_y = -(db_r * sb * sz)
+            ds1_z = db_r * cb
+            d0 = Db * sz + pt * ds1_x
+            d1 = -Db * cz + pt * ds1_y
+            d2 = pt * ds1_z
+            gk0 = c * inv_lam
+        else:                                        # 1 + u_x (j = 0) or v_x (j = 1)
+            if j == 0:
+                dz_r = (-b) * inv_h2
+                dh_r = a * inv_h
+                Dz = pb * inv_h2 - 2.0 * dz_x * dh_r * inv_h
+                Dh = pa * inv_h - dh_x * dh_r * inv_h
+                gk0 = a * inv_lam
+            else:
+                dz_r = a * inv_h2
+                dh_r = b * inv_h
+                Dz = (-pa) * inv_h2 - 2.0 * dz_x * dh_r * inv_h
+                Dh = pb * inv_h - dh_x * dh_r * inv_h
+                gk0 = b * inv_lam
+            db_r = (-(c * dh_r)) * inv_lam2
+            u0, u1, u2 = db_r * sz, -db_r * cz, dz_r
+            Db = (dh_r * pc - c * Dh) * inv_lam2 - 2.0 * db_x * (h * dh_r) * inv_lam2
+            ds1_x = -dz_r * cb * sz - db_r * sb * cz
+            ds1_y = dz_r * cb * cz - db_r * sb * sz
+            ds1_z = db_r * cb
+            d0 = Db * sz + db_x * dz_r * cz + pt * ds1_x
+            d1 = -Db * cz + db_x * dz_r * sz + pt * ds1_y
+            d2 = Dz + pt * ds1_z
         v0 = d0 + (om1 * u2 - om2 * u1)
         v1 = d1 + (om2 * u0 - om0 * u2)
         v2 = d2 + (om0 * u1 - om1 * u0)
@@ -213,7 +251,6 @@ def _structural_point(kin, kin_x, tr, T, tau0, fib, weight, S1, S2, S0, fe):
         gx1 = T[2, 0] * u0 + T[2, 1] * u1 + T[2, 2] * u2
         gx2 = -(T[1, 0] * u0 + T[1, 1] * u1 + T[1, 2] * u2)
         gx3 = T[0, 0] * u0 + T[0, 1] * u1 + T[0, 2] * u2
-        gk0 = (a * ra + b * rb + c * rc) * inv_lam
         p_k = F0 * gk0 + n1 * gk1 + n2 * gk2 + n3 * gk3
         p_kx = n1 * gx1 + n2 * gx2 + n3 * gx3
         # B_k rows: N1 of u, v, w and N0 of phi; B_kx: N2 of u, v, w and N1 of phi
@@ -285,18 +322,24 @@ def _point_load(qe, qde, qdde, with_qdd, S0, S1, x0, theta_rate, theta_acc, P, h
     load = work[4]
     w0, w1, w2 = hub[0, 0], hub[0, 1], hub[0, 2]
     al0, al1, al2 = hub[1, 0], hub[1, 1], hub[1, 2]
+    identity = _is_identity(P)              # no precone: the rotations are skipped
     for r in range(3):
-        p0 = pos_u[r, 0] * P[0, 0] + pos_u[r, 1] * P[1, 0] + pos_u[r, 2] * P[2, 0]
-        p1 = pos_u[r, 0] * P[0, 1] + pos_u[r, 1] * P[1, 1] + pos_u[r, 2] * P[2, 1]
-        p2 = pos_u[r, 0] * P[0, 2] + pos_u[r, 1] * P[1, 2] + pos_u[r, 2] * P[2, 2]
+        if identity:
+            p0, p1, p2 = pos_u[r, 0], pos_u[r, 1], pos_u[r, 2]
+            v0, v1, v2 = vel_u[r, 0], vel_u[r, 1], vel_u[r, 2]
+            k0, k1, k2 = acc_u[r, 0], acc_u[r, 1], acc_u[r, 2]
+        else:
+            p0 = pos_u[r, 0] * P[0, 0] + pos_u[r, 1] * P[1, 0] + pos_u[r, 2] * P[2, 0]
+            p1 = pos_u[r, 0] * P[0, 1] + pos_u[r, 1] * P[1, 1] + pos_u[r, 2] * P[2, 1]
+            p2 = pos_u[r, 0] * P[0, 2] + pos_u[r, 1] * P[1, 2] + pos_u[r, 2] * P[2, 2]
+            v0 = vel_u[r, 0] * P[0, 0] + vel_u[r, 1] * P[1, 0] + vel_u[r, 2] * P[2, 0]
+            v1 = vel_u[r, 0] * P[0, 1] + vel_u[r, 1] * P[1, 1] + vel_u[r, 2] * P[2, 1]
+            v2 = vel_u[r, 0] * P[0, 2] + vel_u[r, 1] * P[1, 2] + vel_u[r, 2] * P[2, 2]
+            k0 = acc_u[r, 0] * P[0, 0] + acc_u[r, 1] * P[1, 0] + acc_u[r, 2] * P[2, 0]
+            k1 = acc_u[r, 0] * P[0, 1] + acc_u[r, 1] * P[1, 1] + acc_u[r, 2] * P[2, 1]
+            k2 = acc_u[r, 0] * P[0, 2] + acc_u[r, 1] * P[1, 2] + acc_u[r, 2] * P[2, 2]
         if r == 0:
             p0 += hinge
-        v0 = vel_u[r, 0] * P[0, 0] + vel_u[r, 1] * P[1, 0] + vel_u[r, 2] * P[2, 0]
-        v1 = vel_u[r, 0] * P[0, 1] + vel_u[r, 1] * P[1, 1] + vel_u[r, 2] * P[2, 1]
-        v2 = vel_u[r, 0] * P[0, 2] + vel_u[r, 1] * P[1, 2] + vel_u[r, 2] * P[2, 2]
-        k0 = acc_u[r, 0] * P[0, 0] + acc_u[r, 1] * P[1, 0] + acc_u[r, 2] * P[2, 0]
-        k1 = acc_u[r, 0] * P[0, 1] + acc_u[r, 1] * P[1, 1] + acc_u[r, 2] * P[2, 1]
-        k2 = acc_u[r, 0] * P[0, 2] + acc_u[r, 1] * P[1, 2] + acc_u[r, 2] * P[2, 2]
         rho[r, 0], rho[r, 1], rho[r, 2] = p0, p1, p2
         wr0 = w1 * p2 - w2 * p1
         wr1 = w2 * p0 - w0 * p2
@@ -322,14 +365,18 @@ def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hu
     _triad_dk(T, kin[0], kin[1], kin[2], h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
     pos_u = work[0]
     load = work[4]
+    identity = _is_identity(P)
     # w_a = mu_ab load_b, then back to undeformed components (w P^T)
     for r in range(3):
         x = mu[r, 0] * load[0, 0] + mu[r, 1] * load[1, 0] + mu[r, 2] * load[2, 0]
         y = mu[r, 0] * load[0, 1] + mu[r, 1] * load[1, 1] + mu[r, 2] * load[2, 1]
         z = mu[r, 0] * load[0, 2] + mu[r, 1] * load[1, 2] + mu[r, 2] * load[2, 2]
-        pos_u[r, 0] = x * P[0, 0] + y * P[0, 1] + z * P[0, 2]
-        pos_u[r, 1] = x * P[1, 0] + y * P[1, 1] + z * P[1, 2]
-        pos_u[r, 2] = x * P[2, 0] + y * P[2, 1] + z * P[2, 2]
+        if identity:
+            pos_u[r, 0], pos_u[r, 1], pos_u[r, 2] = x, y, z
+        else:
+            pos_u[r, 0] = x * P[0, 0] + y * P[0, 1] + z * P[0, 2]
+            pos_u[r, 1] = x * P[1, 0] + y * P[1, 1] + z * P[1, 2]
+            pos_u[r, 2] = x * P[2, 0] + y * P[2, 1] + z * P[2, 2]
     wP = pos_u
     # E^T w: N0[u, v, w]^T wP_1 + B_k^T g, g_k = sum_{s=2,3} (d s_s / d k_k) . wP_s
     for i in range(3):
