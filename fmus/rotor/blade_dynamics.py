@@ -16,17 +16,21 @@ numerical damping ratio of only about (gamma - 1/2) omega h / 2 (0.2 % of critic
 at 5/rev with 2 deg steps) on the modes of interest. With the predictor
 ``x* = x_n + h v_n + h^2 (1/2 - beta) a_n``, ``v* = v_n + h (1 - gamma) a_n`` the unknown is
 a_{n+1}; the residual ``R(a) = M_r a - Phi^T f(q_s + Phi x, Phi v, t_{n+1})`` is driven to zero by
-modified Newton iterations with the constant iteration matrix ``J = M_r + gamma h C_r +
-beta h^2 K_r`` (tangents at the steady deflection, factorised once). The mass matrix is taken at
+modified Newton iterations with the iteration matrix ``J = M_r + gamma h C_r + beta h^2 K_r``
+(tangents at the steady deflection, inverted once; a blade whose iterations have not converged
+after 8 gets its own J refreshed from the tangent at its current iterate, which it keeps for the
+following steps). The mass matrix is taken at
 the steady deflection (``M_r`` constant): the acceleration-dependent terms of Eq. (23) vary with
 the deflection only at second order for the deflections of a trimmed rotor; everything else
 (structural operator, inertial loads with hub motion, centrifugal and Coriolis terms, airloads)
 is evaluated at the current state in every iteration.
 
-Convergence of the iterations: the last displacement correction ``beta h^2 |da|`` below
-``tolerance * (1e-3 + max|x|)``, with ``max|x|`` the largest generalised coordinate of the step
-(in the modal basis of the UH-60A rotor, the first lag mode's coordinate: the aerodynamic lag-back
-from the vacuum deflection). The default, 1e-7, is set by the periodicity a trim asks for, not by
+Convergence of the iterations, per blade (the blades are independent within a sub-step: the hub
+motion and the airloads are given): the blade's last displacement correction ``beta h^2 |da|``
+below ``tolerance * (1e-3 + max|x|)``, with ``max|x|`` its largest generalised coordinate of the
+step (in the modal basis of the UH-60A rotor, the first lag mode's coordinate: the aerodynamic
+lag-back from the vacuum deflection). A blade that has converged stops iterating (the compiled
+path then skips its force evaluations). The default, 1e-7, is set by the periodicity a trim asks for, not by
 the accuracy of one step: the number of iterations is a discrete function of the state, so the
 iteration error left at convergence (about the tolerance times ``max|x|``, in every coordinate)
 changes in jumps from one revolution to the next, and the one-revolution map of the rotor is
@@ -37,7 +41,8 @@ trim's periodicity 1e-2 to 8e-2 after 30 revolutions), and the kicks toggled the
 vortex flags at the advancing tip and the reverse-flow edge from one revolution to the next (a
 symptom: with the vortex switched off the floor was the same). With 1e-7 the flags stop toggling
 and the periodicity decays with the lag mode to below 1e-5 (1e-8 and 1e-9 give the same), for
-about 30 % more force evaluations per step than 1e-5 (3.8 against 2.9).
+about 30 % more force evaluations per step than 1e-5 (3.8 against 2.9, measured when all blades
+iterated until the slowest one converged; per-blade convergence needs 3.1 per blade).
 """
 from __future__ import annotations
 
