@@ -129,13 +129,6 @@ def _domega(c, h, inv_h, inv_h2, inv_lam2, cz, sz, cb, sb, pa, pb, pc, pt, dz_p,
 
 
 @jit(inline="always")
-def _is_identity(P):
-    """True for the precone matrix of a zero precone (P[1, 1] = 1 and the y-row and column are zero
-    by construction)."""
-    return P[0, 0] == 1.0 and P[2, 2] == 1.0 and P[0, 2] == 0.0 and P[2, 0] == 0.0
-
-
-@jit(inline="always")
 def _cross_row(w0, w1, w2, T, i, out, j):
     """out[j] = w x T[i]."""
     out[j, 0] = w1 * T[i, 2] - w2 * T[i, 1]
@@ -322,22 +315,16 @@ def _point_load(qe, qde, qdde, with_qdd, S0, S1, x0, theta_rate, theta_acc, P, h
     load = work[4]
     w0, w1, w2 = hub[0, 0], hub[0, 1], hub[0, 2]
     al0, al1, al2 = hub[1, 0], hub[1, 1], hub[1, 2]
-    identity = _is_identity(P)              # no precone: the rotations are skipped
     for r in range(3):
-        if identity:
-            p0, p1, p2 = pos_u[r, 0], pos_u[r, 1], pos_u[r, 2]
-            v0, v1, v2 = vel_u[r, 0], vel_u[r, 1], vel_u[r, 2]
-            k0, k1, k2 = acc_u[r, 0], acc_u[r, 1], acc_u[r, 2]
-        else:
-            p0 = pos_u[r, 0] * P[0, 0] + pos_u[r, 1] * P[1, 0] + pos_u[r, 2] * P[2, 0]
-            p1 = pos_u[r, 0] * P[0, 1] + pos_u[r, 1] * P[1, 1] + pos_u[r, 2] * P[2, 1]
-            p2 = pos_u[r, 0] * P[0, 2] + pos_u[r, 1] * P[1, 2] + pos_u[r, 2] * P[2, 2]
-            v0 = vel_u[r, 0] * P[0, 0] + vel_u[r, 1] * P[1, 0] + vel_u[r, 2] * P[2, 0]
-            v1 = vel_u[r, 0] * P[0, 1] + vel_u[r, 1] * P[1, 1] + vel_u[r, 2] * P[2, 1]
-            v2 = vel_u[r, 0] * P[0, 2] + vel_u[r, 1] * P[1, 2] + vel_u[r, 2] * P[2, 2]
-            k0 = acc_u[r, 0] * P[0, 0] + acc_u[r, 1] * P[1, 0] + acc_u[r, 2] * P[2, 0]
-            k1 = acc_u[r, 0] * P[0, 1] + acc_u[r, 1] * P[1, 1] + acc_u[r, 2] * P[2, 1]
-            k2 = acc_u[r, 0] * P[0, 2] + acc_u[r, 1] * P[1, 2] + acc_u[r, 2] * P[2, 2]
+        p0 = pos_u[r, 0] * P[0, 0] + pos_u[r, 1] * P[1, 0] + pos_u[r, 2] * P[2, 0]
+        p1 = pos_u[r, 0] * P[0, 1] + pos_u[r, 1] * P[1, 1] + pos_u[r, 2] * P[2, 1]
+        p2 = pos_u[r, 0] * P[0, 2] + pos_u[r, 1] * P[1, 2] + pos_u[r, 2] * P[2, 2]
+        v0 = vel_u[r, 0] * P[0, 0] + vel_u[r, 1] * P[1, 0] + vel_u[r, 2] * P[2, 0]
+        v1 = vel_u[r, 0] * P[0, 1] + vel_u[r, 1] * P[1, 1] + vel_u[r, 2] * P[2, 1]
+        v2 = vel_u[r, 0] * P[0, 2] + vel_u[r, 1] * P[1, 2] + vel_u[r, 2] * P[2, 2]
+        k0 = acc_u[r, 0] * P[0, 0] + acc_u[r, 1] * P[1, 0] + acc_u[r, 2] * P[2, 0]
+        k1 = acc_u[r, 0] * P[0, 1] + acc_u[r, 1] * P[1, 1] + acc_u[r, 2] * P[2, 1]
+        k2 = acc_u[r, 0] * P[0, 2] + acc_u[r, 1] * P[1, 2] + acc_u[r, 2] * P[2, 2]
         if r == 0:
             p0 += hinge
         rho[r, 0], rho[r, 1], rho[r, 2] = p0, p1, p2
@@ -365,18 +352,14 @@ def _inertial_point(qe, qde, S0, S1, x0, mu, theta_rate, theta_acc, P, hinge, hu
     _triad_dk(T, kin[0], kin[1], kin[2], h, inv_h, inv_h2, inv_lam2, cz, sz, dT)
     pos_u = work[0]
     load = work[4]
-    identity = _is_identity(P)
     # w_a = mu_ab load_b, then back to undeformed components (w P^T)
     for r in range(3):
         x = mu[r, 0] * load[0, 0] + mu[r, 1] * load[1, 0] + mu[r, 2] * load[2, 0]
         y = mu[r, 0] * load[0, 1] + mu[r, 1] * load[1, 1] + mu[r, 2] * load[2, 1]
         z = mu[r, 0] * load[0, 2] + mu[r, 1] * load[1, 2] + mu[r, 2] * load[2, 2]
-        if identity:
-            pos_u[r, 0], pos_u[r, 1], pos_u[r, 2] = x, y, z
-        else:
-            pos_u[r, 0] = x * P[0, 0] + y * P[0, 1] + z * P[0, 2]
-            pos_u[r, 1] = x * P[1, 0] + y * P[1, 1] + z * P[1, 2]
-            pos_u[r, 2] = x * P[2, 0] + y * P[2, 1] + z * P[2, 2]
+        pos_u[r, 0] = x * P[0, 0] + y * P[0, 1] + z * P[0, 2]
+        pos_u[r, 1] = x * P[1, 0] + y * P[1, 1] + z * P[1, 2]
+        pos_u[r, 2] = x * P[2, 0] + y * P[2, 1] + z * P[2, 2]
     wP = pos_u
     # E^T w: N0[u, v, w]^T wP_1 + B_k^T g, g_k = sum_{s=2,3} (d s_s / d k_k) . wP_s
     for i in range(3):
@@ -682,6 +665,8 @@ def newmark_iterations(x_pred, v_pred, a, active, beta, gamma, h, phi, phi_t, q_
     f = np.empty(nd)
     x = np.empty(nm)
     v = np.empty(nm)
+    residual = np.empty(nm)
+    da = np.empty(nm)
     bh2 = beta * h * h
     gh = gamma * h
     for b in range(nb):
@@ -707,8 +692,24 @@ def newmark_iterations(x_pred, v_pred, a, active, beta, gamma, h, phi, phi_t, q_
                     qdb[i] += vk * phi_t[k, i]
             _force_one(qb, qdb, pitch[b], hub[b], air[b], frame, gather, root_idx, root_k, root_c, g_elem, g_S,
                        g_par, g_fib, g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, qe, qde, fe, f)
-            residual = np.dot(a[b], mass_r_t) - np.dot(f, phi)
-            da = -np.dot(residual, j_inv_t[b])
+            # residual = M_r a - Phi^T f, da = -J^-1 residual (loops: no BLAS call overhead at these sizes)
+            for i in range(nm):
+                residual[i] = 0.0
+            for k in range(nm):
+                ak = a[b, k]
+                for i in range(nm):
+                    residual[i] += ak * mass_r_t[k, i]
+            for d in range(nd):
+                fd = f[d]
+                for i in range(nm):
+                    residual[i] -= fd * phi[d, i]
+            jb = j_inv_t[b]
+            for i in range(nm):
+                da[i] = 0.0
+            for k in range(nm):
+                rk = residual[k]
+                for i in range(nm):
+                    da[i] -= rk * jb[k, i]
             amax = 0.0
             for i in range(nm):
                 a[b, i] += da[i]
