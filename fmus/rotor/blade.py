@@ -339,9 +339,10 @@ class ElasticBlade:
             psi = self.rotor_speed * float(t) + 2.0 * np.pi * np.arange(nb) / nb
         else:
             psi = _as_blades(azimuth, nb, "hub.azimuth")
-        for name, v in zip(self._HUB_FIELDS, values):
-            if v.shape not in ((3,), (nb, 3)) or not np.all(np.isfinite(v)):
-                raise ValueError(f"hub.{name} = {v!r}: must be finite with shape (3,) or ({nb}, 3)")
+        if not all(v.shape in ((3,), (nb, 3)) for v in values) or not all(np.isfinite(v).all() for v in values):
+            for name, v in zip(self._HUB_FIELDS, values):
+                if v.shape not in ((3,), (nb, 3)) or not np.all(np.isfinite(v)):
+                    raise ValueError(f"hub.{name} = {v!r}: must be finite with shape (3,) or ({nb}, 3)")
         hubR = il.hub_in_rotating_frame(hub, psi, self.rotor_speed)
         for name in ("velocity", "omega", "alpha", "acceleration", "gravity", "C_rs"):
             getattr(hubR, name).setflags(write=False)        # shared between calls: read-only

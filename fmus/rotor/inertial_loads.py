@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..common.frames import dcm_rotating_from_shaft
 from .structural_operator import cross, triad_derivatives
 from .structural_operator import triad as transformation_triad
 
@@ -73,13 +72,16 @@ class RotatingHub:
 
 def hub_in_rotating_frame(hub: HubKinematics, azimuth: np.ndarray, rotor_speed: float) -> RotatingHub:
     """Resolve the shaft-frame hub kinematics in the rotating frame of each blade."""
-    C = dcm_rotating_from_shaft(np.asarray(azimuth, dtype=float))
-    n = C.shape[0]
+    psi = np.asarray(azimuth, dtype=float)
+    n = psi.shape[0]
+    # C_rs of common.frames.dcm_rotating_from_shaft, written directly (it sits on the per-step path)
+    c, s = np.cos(psi), np.sin(psi)
+    C = np.zeros((n, 3, 3))
+    C[:, 0, 0], C[:, 0, 1], C[:, 1, 0], C[:, 1, 1], C[:, 2, 2] = c, s, -s, c, 1.0
     # the five vectors rotated at once: C_rs has rows (c, s, 0), (-s, c, 0), (0, 0, 1)
     v = np.empty((5, n, 3))
     for k, name in enumerate(("velocity", "angular_velocity", "angular_acceleration", "acceleration", "gravity")):
         v[k] = np.asarray(getattr(hub, name), dtype=float)
-    c, s = C[:, 0, 0], C[:, 0, 1]
     r = np.empty_like(v)
     r[..., 0] = c * v[..., 0] + s * v[..., 1]
     r[..., 1] = c * v[..., 1] - s * v[..., 0]

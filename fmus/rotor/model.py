@@ -372,12 +372,12 @@ class RotorModel(ComponentModel):
         pitch, rate, acc = self._pitch(psi)
         q, qd, qdd = self._integrator.displacements(self.blade_state)
         hub = self._hub(psi)
+        hubR = self.blade._hub(hub, t)           # the sub-step's resolved hub motion (cached)
         if self.use_compiled_kernels and self._kernel is not None:
-            bound = self._kernel.loads(self.blade._hub(hub, t), (pitch, rate, acc), self._airloads)
-            F_r, M_r = bound.root_loads(q, qd, qdd)
+            F_r, M_r = self._kernel.loads(hubR, (pitch, rate, acc), self._airloads).root_loads(q, qd, qdd)
         else:
             F_r, M_r = self.blade.root_loads(q, qd, qdd, t, hub, pitch, self._airloads, rate, acc)
-        C_rs = self._kin_C_rs(psi)
+        C_rs = hubR.C_rs                         # = dcm_rotating_from_shaft(psi)
         F_s = np.einsum("bji,bj->i", C_rs, F_r)
         M_s = np.einsum("bji,bj->i", C_rs, M_r)
         kin = self._kin
