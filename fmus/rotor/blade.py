@@ -22,6 +22,10 @@ with the constrained root dofs removed; ``dof_labels`` names each entry.
 
 Tangent matrices are exact: a complex step through the (complex-analytic) element residual, one
 variant per local dof, all elements and blades at once.
+
+This numpy code is the reference implementation. The rotor's hot path runs the same arithmetic in
+compiled kernels (``blade_kernel``, tested against it to round-off); ``section_kinematics`` uses
+them when ``compiled_kernels`` holds a ``blade_kernel.BladeKernel``.
 """
 from __future__ import annotations
 
