@@ -22,6 +22,10 @@ with the constrained root dofs removed; ``dof_labels`` names each entry.
 
 Tangent matrices are exact: a complex step through the (complex-analytic) element residual, one
 variant per local dof, all elements and blades at once.
+
+This numpy code is the reference implementation. The rotor's hot path runs the same arithmetic in
+compiled kernels (``blade_kernel``, tested against it to round-off); ``section_kinematics`` uses
+them when ``compiled_kernels`` holds a ``blade_kernel.BladeKernel``.
 """
 from __future__ import annotations
 
@@ -180,6 +184,9 @@ class ElasticBlade:
         self._Bk_weighted = (self._Bk * self._gauss_weight[..., None, None]).reshape(E, G * so.N_KIN, be.N_LOCAL)
         self._Bkx_weighted = (self._Bkx * self._gauss_weight[..., None, None]).reshape(E, G * so.N_KIN, be.N_LOCAL)
         self._hub_cache: tuple | None = None
+        # a blade_kernel.BladeKernel of this blade when the rotor runs the compiled kernels (the
+        # section kinematics then use it), else None
+        self.compiled_kernels = None
 
     # -----------------------------------------------------------------------------------------
     # layout
@@ -336,9 +343,10 @@ class ElasticBlade:
             psi = self.rotor_speed * float(t) + 2.0 * np.pi * np.arange(nb) / nb
         else:
             psi = _as_blades(azimuth, nb, "hub.azimuth")
-        for name, v in zip(self._HUB_FIELDS, values):
-            if v.shape not in ((3,), (nb, 3)) or not np.all(np.isfinite(v)):
-                raise ValueError(f"hub.{name} = {v!r}: must be finite with shape (3,) or ({nb}, 3)")
+        if not all(v.shape in ((3,), (nb, 3)) for v in values) or not all(np.isfinite(v).all() for v in values):
+            for name, v in zip(self._HUB_FIELDS, values):
+                if v.shape not in ((3,), (nb, 3)) or not np.all(np.isfinite(v)):
+                    raise ValueError(f"hub.{name} = {v!r}: must be finite with shape (3,) or ({nb}, 3)")
         hubR = il.hub_in_rotating_frame(hub, psi, self.rotor_speed)
         for name in ("velocity", "omega", "alpha", "acceleration", "gravity", "C_rs"):
             getattr(hubR, name).setflags(write=False)        # shared between calls: read-only
@@ -518,7 +526,23 @@ class ElasticBlade:
         return K, C
 
     def section_kinematics(self, q, q_dot, r, control_pitch=0.0, hub=None, t=0.0, pitch_rate=0.0):
-        """Kinematics of the elastic-axis points at stations r (m from the rotation axis)."""
+        """Kinematics of the elastic-axis points at stations r (m from the rotation axis).
+
+        With ``compiled_kernels`` on (set by the rotor), one compiled call (``blade_kernel``);
+        else, and in ``section_kinematics_reference``, the numpy reference."""
+        if self.compiled_kernels is not None:
+            q, q_dot = self._check_q(q), self._check_q(q_dot, "q_dot")
+            pitch = self._pitch(control_pitch, pitch_rate, 0.0)
+            pos, vel, v_abs, T, T_dr, phi, phi_rate = self.compiled_kernels.section_kinematics(
+                q, q_dot, r, np.stack(pitch[:2], -1), None if hub is None else self._hub(hub, t))
+            return SectionKinematics(position=pos, velocity=vel, velocity_absolute=v_abs, T_du=T, T_dr=T_dr,
+                                     elastic_twist=phi, elastic_twist_rate=phi_rate,
+                                     geometric_pitch=pitch[0][:, None] + self._stations(r, np.ones(np.size(r)))[5][None],
+                                     pitch_rate=pitch[1][:, None] + phi_rate)
+        return self.section_kinematics_reference(q, q_dot, r, control_pitch, hub, t, pitch_rate)
+
+    def section_kinematics_reference(self, q, q_dot, r, control_pitch=0.0, hub=None, t=0.0, pitch_rate=0.0):
+        """``section_kinematics`` by the numpy reference implementation."""
         q, q_dot = self._check_q(q), self._check_q(q_dot, "q_dot")
         pitch = self._pitch(control_pitch, pitch_rate, 0.0)
         qe, qde = self._elements(q), self._elements(q_dot)

@@ -16,17 +16,21 @@ numerical damping ratio of only about (gamma - 1/2) omega h / 2 (0.2 % of critic
 at 5/rev with 2 deg steps) on the modes of interest. With the predictor
 ``x* = x_n + h v_n + h^2 (1/2 - beta) a_n``, ``v* = v_n + h (1 - gamma) a_n`` the unknown is
 a_{n+1}; the residual ``R(a) = M_r a - Phi^T f(q_s + Phi x, Phi v, t_{n+1})`` is driven to zero by
-modified Newton iterations with the constant iteration matrix ``J = M_r + gamma h C_r +
-beta h^2 K_r`` (tangents at the steady deflection, factorised once). The mass matrix is taken at
+modified Newton iterations with the iteration matrix ``J = M_r + gamma h C_r + beta h^2 K_r``
+(tangents at the steady deflection, inverted once; a blade whose iterations have not converged
+after 8 gets its own J refreshed from the tangent at its current iterate, which it keeps for the
+following steps). The mass matrix is taken at
 the steady deflection (``M_r`` constant): the acceleration-dependent terms of Eq. (23) vary with
 the deflection only at second order for the deflections of a trimmed rotor; everything else
 (structural operator, inertial loads with hub motion, centrifugal and Coriolis terms, airloads)
 is evaluated at the current state in every iteration.
 
-Convergence of the iterations: the last displacement correction ``beta h^2 |da|`` below
-``tolerance * (1e-3 + max|x|)``, with ``max|x|`` the largest generalised coordinate of the step
-(in the modal basis of the UH-60A rotor, the first lag mode's coordinate: the aerodynamic lag-back
-from the vacuum deflection). The default, 1e-7, is set by the periodicity a trim asks for, not by
+Convergence of the iterations, per blade (the blades are independent within a sub-step: the hub
+motion and the airloads are given): the blade's last displacement correction ``beta h^2 |da|``
+below ``tolerance * (1e-3 + max|x|)``, with ``max|x|`` its largest generalised coordinate of the
+step (in the modal basis of the UH-60A rotor, the first lag mode's coordinate: the aerodynamic
+lag-back from the vacuum deflection). A blade that has converged stops iterating (the compiled
+path then skips its force evaluations). The default, 1e-7, is set by the periodicity a trim asks for, not by
 the accuracy of one step: the number of iterations is a discrete function of the state, so the
 iteration error left at convergence (about the tolerance times ``max|x|``, in every coordinate)
 changes in jumps from one revolution to the next, and the one-revolution map of the rotor is
@@ -37,7 +41,8 @@ trim's periodicity 1e-2 to 8e-2 after 30 revolutions), and the kicks toggled the
 vortex flags at the advancing tip and the reverse-flow edge from one revolution to the next (a
 symptom: with the vortex switched off the floor was the same). With 1e-7 the flags stop toggling
 and the periodicity decays with the lag mode to below 1e-5 (1e-8 and 1e-9 give the same), for
-about 30 % more force evaluations per step than 1e-5 (3.8 against 2.9).
+about 30 % more force evaluations per step than 1e-5 (3.8 against 2.9, measured when all blades
+iterated until the slowest one converged; per-blade convergence needs 3.1 per blade).
 """
 from __future__ import annotations
 
@@ -101,10 +106,16 @@ class BladeIntegrator:
         self.stiffness_r = self.phi.T @ stiffness @ self.phi
         self.damping_r = self.phi.T @ damping @ self.phi
         self._factor_h = None
+        # the basis as the compiled iterations take it: Phi, Phi^T, q_s, M_r^T (C-contiguous)
+        self._basis_arrays = tuple(np.ascontiguousarray(a) for a in (self.phi, self.phi.T, self.q_steady,
+                                                                     self.mass_r.T))
         self.tangent_refreshes = 0
         # steps accepted after max_iterations with a correction above tolerance (below 1e-4 of the scale):
         # each one leaves an error that a periodic trim sees, so they are counted
         self.loose_steps = 0
+        # force evaluations of one blade (summed over the blades) and sub-steps since the start (benchmarks)
+        self.blade_force_evaluations = 0
+        self.steps = 0
 
     @property
     def n(self) -> int:
@@ -132,21 +143,71 @@ class BladeIntegrator:
         return self._factor_h[1]
 
     def step(self, s: BladeState, h: float, force: Callable[[np.ndarray, np.ndarray], np.ndarray],
-             tangent: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+             tangent: Callable[..., tuple[np.ndarray, np.ndarray]] | None = None,
              ) -> tuple[BladeState, int]:
         """Advance one sub-step h; ``force(q, q_dot)`` is f at the end of the step (B, n_dof).
-        ``tangent(q, q_dot)`` -> (K, C), each (B, n_dof, n_dof), refreshes the iteration matrix
-        when the modified Newton iterations converge slowly (the deflection has moved far from
-        the state of the last tangent). Returns the new state and the number of force evaluations."""
+        ``tangent(q, q_dot, blades)`` -> (K, C) of the listed blades, each (len(blades), n_dof, n_dof),
+        refreshes the iteration matrix of a blade whose modified Newton iterations converge slowly
+        (its deflection has moved far from the state of its last tangent). The blades are independent
+        within a sub-step (the hub motion is given): each iterates until its own correction is below
+        the tolerance. A ``force`` with a ``newton`` method (``blade_kernel.BladeLoads``) runs the
+        iterations in compiled calls, the same arithmetic. Returns the new state and the largest
+        number of force evaluations of a blade."""
         if self.n == 0:
             return s, 0
         b, g = self.beta, self.gamma
+        nb = s.a.shape[0]
         x_pred = s.x + h * s.v + h * h * (0.5 - b) * s.a
         v_pred = s.v + h * (1.0 - g) * s.a
         a = s.a.copy()
         j_inv_t = self._inverse(h)
-        refreshed = False
-        for it in range(1, self.max_iterations + 1):
+        iterations = np.zeros(nb, dtype=np.int64)
+        change, x_max = np.zeros(nb), np.zeros(nb)
+        converged = np.zeros(nb, dtype=bool)
+        q, qd = np.empty((nb, self.q_steady.size)), np.empty((nb, self.q_steady.size))
+        out = (iterations, change, x_max, converged, q, qd)
+        fused = getattr(force, "newton", None)
+        active = np.ones(nb, dtype=bool)
+        stops = [self._REFRESH_AFTER, self.max_iterations] if tangent is not None else [self.max_iterations]
+        first = 1
+        for k, last in enumerate(stops):
+            if fused is not None:
+                finite = fused(x_pred, v_pred, a, active, b, g, h, self._basis_arrays, j_inv_t, self.tolerance,
+                               first, last, out)
+            else:
+                finite = self._iterations(force, x_pred, v_pred, a, active, h, j_inv_t, first, last, out)
+            if not finite:
+                raise StepError("blade integration diverged (non-finite accelerations)")
+            active = ~converged
+            if not active.any() or k == len(stops) - 1:
+                break
+            j_inv_t = self._refresh(h, tangent, q, qd, np.flatnonzero(active))
+            first = last + 1
+        if active.any():
+            scale = 1e-3 + x_max[active]
+            if np.any(change[active] > 1e-4 * scale):
+                worst = float(np.max(change[active]))
+                raise StepError(f"blade integration did not converge in {self.max_iterations} iterations "
+                                f"(last displacement correction {worst:.3e}); reduce the step")
+            self.loose_steps += 1
+        self.blade_force_evaluations += int(iterations.sum())
+        self.steps += 1
+        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), int(iterations.max())
+
+    # the iterations after which a slow convergence refreshes the tangent (a tangent costs ~50 force calls)
+    _REFRESH_AFTER = 8
+
+    def _iterations(self, force, x_pred, v_pred, a, active, h, j_inv_t, first, last, out) -> bool:
+        """Reference iterations first..last of the ``active`` blades (numpy; ``force`` evaluates all
+        blades, only the active ones are updated); ``a`` and the per-blade arrays of ``out``
+        (iterations, change, x_max, converged, q, q_dot) in place. False if they diverged."""
+        iterations, change, x_max, converged, q_out, qd_out = out
+        b, g = self.beta, self.gamma
+        act = active.copy()
+        converged[act] = False
+        for it in range(first, last + 1):
+            if not act.any():
+                break
             x = x_pred + b * h * h * a
             v = v_pred + g * h * a
             q = self.q_steady[None, :] + x @ self.phi.T
@@ -154,34 +215,34 @@ class BladeIntegrator:
             with np.errstate(over="ignore", invalid="ignore"):   # divergence is reported below
                 residual = a @ self.mass_r.T - force(q, qd) @ self.phi
             da = -(residual @ j_inv_t if j_inv_t.ndim == 2 else np.einsum("bi,bij->bj", residual, j_inv_t))
-            a = a + da
+            a[act] += da[act]
             if not np.all(np.isfinite(a)):
-                raise StepError("blade integration diverged (non-finite accelerations)")
-            # converged when the correction moves the displacements by a negligible amount
-            change = b * h * h * np.max(np.abs(da))
-            if change <= self.tolerance * (1e-3 + np.max(np.abs(x))):
-                break
-            if it == 8 and tangent is not None and not refreshed:   # a tangent costs ~50 force calls
-                j_inv_t = self._refresh(h, tangent, q, qd)
-                refreshed = True
-        else:
-            scale = 1e-3 + np.max(np.abs(x))
-            if change > 1e-4 * scale:
-                raise StepError(f"blade integration did not converge in {self.max_iterations} iterations "
-                                f"(last displacement correction {change:.3e}); reduce the step")
-            self.loose_steps += 1
-        return BladeState(x_pred + b * h * h * a, v_pred + g * h * a, a), it
+                return False
+            # a blade has converged when its correction moves its displacements by a negligible amount
+            ch = b * h * h * np.max(np.abs(da), axis=1)
+            xm = np.max(np.abs(x), axis=1)
+            iterations[act], change[act], x_max[act] = it, ch[act], xm[act]
+            q_out[act], qd_out[act] = q[act], qd[act]
+            done = act & (ch <= self.tolerance * (1e-3 + xm))
+            converged[done] = True
+            act &= ~done
+        return True
 
-    def _refresh(self, h: float, tangent, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Iteration matrices of each blade from the tangent at the current iterate."""
-        K, C = tangent(q, qd)
+    def _refresh(self, h: float, tangent, q: np.ndarray, qd: np.ndarray, blades: np.ndarray) -> np.ndarray:
+        """Iteration matrices of the listed blades from their tangents at the current iterate (the
+        other blades keep theirs)."""
+        K, C = tangent(q, qd, blades)
         # projections as two matrix products (a three-operand einsum loops over all four indices at once)
         Kr = self.phi.T @ K @ self.phi
         Cr = self.phi.T @ C @ self.phi
         J = self.mass_r[None] + self.gamma * h * Cr + self.beta * h * h * Kr
-        inv_t = np.swapaxes(np.linalg.inv(J), -1, -2)
+        inv_t = self._factor_h[1]
+        if inv_t.ndim == 2:
+            inv_t = np.broadcast_to(inv_t, (q.shape[0],) + inv_t.shape)
+        inv_t = inv_t.copy()
+        inv_t[blades] = np.swapaxes(np.linalg.inv(J), -1, -2)
         self._factor_h = (h, inv_t)
-        self.tangent_refreshes += 1
+        self.tangent_refreshes += len(blades)
         return inv_t
 
     # --- state copies (the rotor's declared state, fmus/common/state_format.py) -------------------

@@ -40,7 +40,9 @@ from ..common.config import ConfigError, data_dir
 from ..common.state_format import StateField, field
 from ..common.main_rotor import default_station_radii, load_main_rotor
 from .airfoil_tables import load_airfoil_table
+from ..common import compiled
 from .blade import ElasticBlade, SectionAirloads
+from .blade_kernel import BladeKernel
 from .blade_definition import load_blade_definition
 from .blade_dynamics import BASES, BladeIntegrator, BladeState
 from .inertial_loads import HubKinematics
@@ -197,6 +199,10 @@ class RotorModel(ComponentModel):
         self.hub_inputs = np.zeros((5, 3))
         self.lambda_i = np.zeros((self.n_blades, self.n_stations))
         self._integrator = None
+        # compiled blade kernels (blade_kernel) when numba is there, else the reference numpy path;
+        # compiled_status is the line the FMU logs about it
+        self.use_compiled_kernels = compiled.COMPILED
+        self._kernel = BladeKernel(self.blade) if compiled.COMPILED else None
         self._started = False
         self._start_collective = 0.0      # theta0 the blade basis is (or will be) built at, see state_declaration
         self.time = 0.0
@@ -377,6 +383,21 @@ class RotorModel(ComponentModel):
             self.lb.set_state(lb)
 
     @property
+    def compiled_status(self) -> str:
+        """Which blade path runs: the compiled kernels, or the reference numpy path and why."""
+        if self.use_compiled_kernels and self._kernel is not None:
+            return "rotor blades: compiled kernels (numba)"
+        reason = compiled.FALLBACK_REASON or "compiled kernels switched off for this instance"
+        return f"rotor blades: reference numpy path, about 10 times slower ({reason})"
+
+    @property
+    def force_evaluations(self) -> tuple[float, int]:
+        """(force evaluations of all blades, i.e. blade evaluations / blades; sub-steps) since the start."""
+        if self._integrator is None:
+            return 0.0, 0
+        return self._integrator.blade_force_evaluations / self.n_blades, self._integrator.steps
+
+    @property
     def loose_newton_steps(self) -> int:
         """Blade sub-steps accepted after the last Newton iteration with a correction above
         ``newton_tolerance`` (but below 1e-4 of the displacement scale) since the start; a periodic trim
@@ -419,18 +440,24 @@ class RotorModel(ComponentModel):
         pitch, rate, acc = self._pitch(psi)
         hub = self._hub(psi)
         blade = self.blade
+        if self.use_compiled_kernels and self._kernel is not None:
+            # one compiled call per force evaluation, tangent, or whole Newton solve
+            bound = self._kernel.loads(blade._hub(hub, t), (pitch, rate, acc), loads)
+            return bound, bound.tangent
 
         def force(q, qd):
             return blade.generalized_force(q, qd, t, hub, pitch, loads, rate, acc)
 
-        def tangent(q, qd):
-            return blade.tangent_matrices(q, qd, None, t, hub, pitch, loads, rate, acc)
+        def tangent(q, qd, blades):
+            K, C = blade.tangent_matrices(q, qd, None, t, hub, pitch, loads, rate, acc)
+            return K[blades], C[blades]
 
         return force, tangent
 
     def _start(self) -> None:
         """Steady deflection, basis and tangents at the current collective; aero states at rest."""
         b = self.blade
+        b.compiled_kernels = self._kernel if self.use_compiled_kernels else None
         pitch0 = float(self.theta[0])
         if self.blade_basis == "rigid":
             q_s = np.zeros(b.n_dof)
@@ -486,8 +513,12 @@ class RotorModel(ComponentModel):
         pitch, rate, acc = self._pitch(psi)
         q, qd, qdd = self._integrator.displacements(self.blade_state)
         hub = self._hub(psi)
-        F_r, M_r = self.blade.root_loads(q, qd, qdd, t, hub, pitch, self._airloads, rate, acc)
-        C_rs = self._kin_C_rs(psi)
+        hubR = self.blade._hub(hub, t)           # the sub-step's resolved hub motion (cached)
+        if self.use_compiled_kernels and self._kernel is not None:
+            F_r, M_r = self._kernel.loads(hubR, (pitch, rate, acc), self._airloads).root_loads(q, qd, qdd)
+        else:
+            F_r, M_r = self.blade.root_loads(q, qd, qdd, t, hub, pitch, self._airloads, rate, acc)
+        C_rs = hubR.C_rs                         # = dcm_rotating_from_shaft(psi)
         F_s = np.einsum("bji,bj->i", C_rs, F_r)
         M_s = np.einsum("bji,bj->i", C_rs, M_r)
         kin = self._kin
