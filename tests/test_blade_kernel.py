@@ -195,3 +195,24 @@ def test_kernel_status_is_reported():
         assert model.use_compiled_kernels and "compiled" in model.compiled_status
     else:
         assert "reference numpy path" in model.compiled_status and bk.FALLBACK_REASON in model.compiled_status
+
+
+def test_integrator_state_round_trip_continues_identically():
+    """BladeIntegrator.get_state/set_state (plain arrays) carry the refreshed iteration matrices: a
+    run restored into a fresh integrator continues exactly as the original."""
+    blade, integ = integrator_case("modal")
+    _, fresh = integrator_case("modal")
+    _, _, _, hub, pitch, airloads = random_case(blade, 7)
+    h = 2 * np.pi / 27.0 / 180
+    loads = bound(blade, hub, pitch, airloads)
+    integ._REFRESH_AFTER = fresh._REFRESH_AFTER = 2
+    s = integ.initial_state(3, loads)
+    for _ in range(2):
+        s, _ = integ.step(s, h, loads, loads.tangent)
+    saved = integ.get_state()
+    assert all(isinstance(v, np.ndarray) for v in saved.values()) and saved["iteration_inverse_t"].ndim == 3
+    fresh.set_state(saved)
+    a, _ = integ.step(s.copy(), h, loads, loads.tangent)
+    b, _ = fresh.step(s.copy(), h, loads, loads.tangent)
+    assert np.array_equal(a.a, b.a) and np.array_equal(a.x, b.x)
+    assert integ.get_state()["counters"].tolist() == fresh.get_state()["counters"].tolist()
