@@ -29,7 +29,7 @@ from orchestrator.commands.run import load_with_step  # noqa: E402
 def aircraft(name: str, fmu_dir: str, backend: str | None, step_deg: float | None = None) -> dict:
     _, spec = load_with_step(name, step_deg)
     t0 = time.perf_counter()
-    result, _, names = trim_aircraft(spec, fmu_dir=fmu_dir, backend=backend,
+    result, _, names = trim_aircraft(spec, fmu_dir=fmu_dir, backend=backend, tolerance=spec.settings["trim_tolerance"],
                                      say=lambda m: print(m, file=sys.stderr, flush=True))
     wall = time.perf_counter() - t0
     doc = trim_report.summary(result, name, names)

@@ -51,6 +51,8 @@ SYSTEM_SCHEMA = {
     "description": Field("str", "", description="what the system is"),
     "flight_test": Field("str", "", description="flight-test counter the system reproduces (e.g. C8534), "
                          "for the trim report's comparison"),
+    "trim_tolerance": Field("float", 1e-2, "-", "whole-aircraft trim tolerance, relative to 1 % of the weight "
+                            "(N) and the same number in N m", low=1e-6, high=1.0),
     "rotor_speed": Field("float", 27.0, "rad/s", "rotor speed that converts azimuth to time", low=0.0, open_low=True),
     "step_deg": Field("float", 2.0, "deg", "communication step in degrees of azimuth", low=0.0, open_low=True),
     "stop_revolutions": Field("float", 1.0, "rev", "run length in rotor revolutions", low=0.0, open_low=True),

@@ -28,7 +28,8 @@ def add_arguments(p) -> None:
     p.add_argument("--fmu-dir", default="helicosim_fmus")
     p.add_argument("--backend", choices=("fmu", "in-process"), default=None)
     p.add_argument("--step-deg", type=float, default=None, help="communication step (deg, < 5)")
-    p.add_argument("--tolerance", type=float, default=1e-2, help="trim tolerance (see helicosim trim)")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="trim tolerance (see helicosim trim; default: the system's trim_tolerance)")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -54,7 +55,8 @@ def run(args) -> int:
     say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     say(f"fly {path}: trim first")
     result, master, names = trim_aircraft(spec, fmu_dir=args.fmu_dir, backend=args.backend,
-                                          tolerance=args.tolerance, say=say, keep_master=True)
+                                          tolerance=spec.settings["trim_tolerance"] if args.tolerance is None
+                                          else args.tolerance, say=say, keep_master=True)
     try:
         if not result.converged:
             raise RuntimeError("the trim did not converge; free flight from a non-trimmed state is not meaningful")

@@ -28,9 +28,9 @@ def add_arguments(p) -> None:
     p.add_argument("--fmu-dir", default="helicosim_fmus", help="where FMUs are built on demand")
     p.add_argument("--backend", choices=("fmu", "in-process"), default=None, help="override every back end")
     p.add_argument("--step-deg", type=float, default=None, help="communication step (deg, < 5)")
-    p.add_argument("--tolerance", type=float, default=1e-2,
+    p.add_argument("--tolerance", type=float, default=None,
                    help="trim tolerance relative to 1%% of the weight (force, N) and the same in N m; "
-                   "default %(default)s (1e-4 W)")
+                   "default: the system's trim_tolerance (1e-2, i.e. 1e-4 W, unless the system says otherwise)")
     p.add_argument("--max-iterations", type=int, default=20,
                    help="Newton-Broyden iterations (a Jacobian rebuild counts as one); default %(default)s")
     p.add_argument("--quiet", action="store_true")
@@ -78,7 +78,8 @@ def run(args) -> int:
     say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     paths = output_paths(args, path.name)
     say(f"trim {path}: {spec.settings['description']}")
-    result, _, names = trim_aircraft(spec, fmu_dir=args.fmu_dir, backend=args.backend, tolerance=args.tolerance,
+    tolerance = spec.settings["trim_tolerance"] if args.tolerance is None else args.tolerance
+    result, _, names = trim_aircraft(spec, fmu_dir=args.fmu_dir, backend=args.backend, tolerance=tolerance,
                                      max_iterations=args.max_iterations, say=say)
     doc = write_outputs(result, names, spec, path.stem, paths, lambda m: print(m))
     c, a = doc["controls_deg"], doc["attitude_deg"]

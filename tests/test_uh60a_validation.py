@@ -1,0 +1,76 @@
+"""The whole UH-60A against flight test: Li & Chen 2010 Table 2 (C8534) and the airload features at
+r/R = 0.865 of C8534 and C9017 (orchestrator/airload_features.py), from full trims of the built-in
+systems (elastic rotor, 8 modes, Leishman-Beddoes with dynamic stall, Peters-He Q = 4, tail rotor,
+empennage on the stabilator schedule, main-rotor wake on the tail; in-process: the FMU path equals it
+to round-off, tests/test_aircraft_trim.py and the co-simulation tests).
+
+Reference: Li & Chen 2010 Table 2, flight test column (UH-60A Airloads Program counter C8534, as
+quoted there); target: each control and attitude within 1.5 deg of flight test (Li & Chen's own worst
+is 1.68 deg, UMARC's 2.26 deg). Misses are strict expected failures with the measured value and the
+cause found (README, "Known misses"); they are not tuned away.
+"""
+from __future__ import annotations
+
+import pytest
+
+from orchestrator import trim_report
+from orchestrator.aircraft_trim import trim_aircraft
+from orchestrator.commands.run import load_with_step
+
+TARGET_DEG = 1.5
+
+
+def trim(name: str) -> dict:
+    _, spec = load_with_step(name, None)
+    result, _, names = trim_aircraft(spec, backend="in-process", tolerance=spec.settings["trim_tolerance"])
+    doc = trim_report.summary(result, name, names)
+    doc["table2"] = trim_report.table2(doc, trim_report.flight_test_reference(spec.settings["flight_test"]))
+    return doc
+
+
+@pytest.fixture(scope="module")
+def c8534() -> dict:
+    return trim("uh60a_c8534")
+
+
+@pytest.fixture(scope="module")
+def c9017() -> dict:
+    return trim("uh60a_c9017")
+
+
+MISSES = {
+    "theta1c": "measured 2.02 deg against 6.56 (-4.5): the lateral cyclic follows the longitudinal inflow "
+               "gradient, which the linear-in-radius Peters-He field (Q = 4) and no free wake underpredict; "
+               "Li & Chen and UMARC miss it too (5.06, 4.30)",
+    "theta0_tail": "measured 6.69 deg against 8.70 (-2.0): the main-rotor torque (1423 kW) and the fin's share "
+                   "of the anti-torque at 159 kt are not from flight data; ASSUMED tail-rotor pitch reference 0.75 R",
+    "pitch": "measured -1.73 deg against -6.98 (+5.3): the pitching-moment balance is set by the stabilator "
+             "(GenHel schedule, +1.3 deg; -0.66 deg of pitch per deg of incidence), the GenHel main-rotor wake on "
+             "the tail (+1.5 deg of pitch) and the c.g. (-0.14 deg per inch forward), none of them known for "
+             "the counter",
+    "roll": "measured -3.12 deg against +0.20 (-3.3): the flight's sideslip is not public (zero here); UMARC, "
+            "also without it, has -2.51",
+}
+
+
+@pytest.mark.parametrize("quantity", ["theta0", "theta1c", "theta1s", "theta0_tail", "pitch", "roll"])
+def test_c8534_table2_within_target(c8534, quantity, request):
+    if quantity in MISSES:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=MISSES[quantity]))
+    assert c8534["converged"]
+    row = {r["quantity"]: r for r in c8534["table2"]}[quantity]
+    print(row)
+    assert abs(row["helicosim_minus_flight_test"]) <= TARGET_DEG
+
+
+def test_c8534_negative_lift_on_the_advancing_side(c8534):
+    f = c8534["airload_features"]["advancing_side_negative_lift"]
+    print(f)
+    assert f["negative"] and f["on_advancing_side"]
+
+
+def test_c9017_two_dynamic_stall_cycles(c9017):
+    f = c9017["airload_features"]["retreating_side_moment_stall"]
+    print(f)
+    assert c9017["converged"]
+    assert f["two_cycles"]
