@@ -320,8 +320,13 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
                            "unknowns_deg": (r1.unknowns / DEG).tolist()})
             say(f"  stage 1 {'converged' if r1.converged else 'did not converge'} ({t1.evaluations} evaluations): "
                 + _format(r1.unknowns))
-            x = r1.unknowns
-            jac = r1.jacobian
+            if r1.converged:
+                x, jac = r1.unknowns, r1.jacobian
+            else:
+                # a reduced model that cannot trim (quasi-steady airloads stall where the dynamic lift of
+                # the full model still carries the load, as at C9017) leaves a point that may lie on a
+                # stalled branch: the full stage starts from the first guess instead
+                say("  the full stage starts from the first guess")
     else:
         x = np.asarray(x0, dtype=float)
     master = build_master(spec, fmu_dir=fmu_dir, backend=backend, progress=say)

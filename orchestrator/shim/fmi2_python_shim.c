@@ -24,6 +24,7 @@
 #include <limits.h>
 #include <pthread.h>
 #include <spawn.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -435,6 +436,43 @@ static int load_wrapper(const fmi2CallbackFunctions *functions, fmi2String insta
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
+/* Each instance the host gets is the shim's: it wraps pythonfmu's component and stands between
+ * pythonfmu and the host's logger. pythonfmu 0.7 drops every message (errors included) unless the
+ * host instantiated with logging on, and it cannot return fmi2Error from Python (a failed step is
+ * fmi2Discard, a state call fmi2OK whatever the slave said). So the shim instantiates pythonfmu with
+ * logging on, passes the host every warning and error (and the rest only when the host asked for
+ * logging), and returns fmi2Error from a step or state call during which the slave logged an error:
+ * a refused FMU state, or a step the FMU cannot make, is an error status with its reason in the log. */
+typedef struct {
+    fmi2Component wrapped;
+    fmi2CallbackFunctions host;
+    fmi2CallbackFunctions mine;
+    fmi2Boolean host_logging;
+    fmi2Status worst;              /* worst status logged since the current call began */
+} shim_instance;
+
+#define W(c) (((shim_instance *)(c))->wrapped)
+
+static void shim_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                        fmi2String category, fmi2String message, ...) {
+    shim_instance *inst = (shim_instance *)env;
+    char text[REPORT_SIZE];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(text, sizeof text, message ? message : "", ap);
+    va_end(ap);
+    if (!inst) return;
+    if (status > inst->worst) inst->worst = status;
+    if ((inst->host_logging || status >= fmi2Warning) && inst->host.logger)
+        inst->host.logger(inst->host.componentEnvironment, name ? name : "", status, category ? category : "",
+                          "%s", text);
+}
+
+/* the status of a call, fmi2Error when the slave logged an error during it */
+static fmi2Status upgraded(shim_instance *inst, fmi2Status status) {
+    return (status < fmi2Error && inst->worst >= fmi2Error) ? fmi2Error : status;
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
@@ -442,103 +480,138 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     int loaded = load_wrapper(functions, instanceName, loggingOn);
     pthread_mutex_unlock(&load_lock);
     if (!loaded) return NULL;
-    return p_fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    shim_instance *inst = (shim_instance *)calloc(1, sizeof *inst);
+    if (!inst) return NULL;
+    if (functions) inst->host = *functions;
+    inst->mine = inst->host;
+    inst->mine.logger = shim_logger;
+    inst->mine.componentEnvironment = inst;
+    inst->host_logging = loggingOn;
+    inst->worst = fmi2OK;
+    inst->wrapped = p_fmi2Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &inst->mine, visible,
+                                      fmi2True);
+    if (!inst->wrapped) {
+        free(inst);
+        return NULL;
+    }
+    return (fmi2Component)inst;
 }
 
 /* Every other function takes a component that fmi2Instantiate returned, so the wrapper is loaded;
  * a host that calls one with NULL gets fmi2Error instead of a crash. */
 #define SHIM_GUARD(c) if (!wrapper_handle || !(c)) return fmi2Error;
 
-void fmi2FreeInstance(fmi2Component c) { if (wrapper_handle && c) p_fmi2FreeInstance(c); }
+void fmi2FreeInstance(fmi2Component c) {
+    if (wrapper_handle && c) {
+        p_fmi2FreeInstance(W(c));
+        free(c);
+    }
+}
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    SHIM_GUARD(c) return p_fmi2SetDebugLogging(c, loggingOn, nCategories, categories);
+    SHIM_GUARD(c)
+    ((shim_instance *)c)->host_logging = loggingOn;       /* pythonfmu stays on: the shim filters */
+    return p_fmi2SetDebugLogging(W(c), fmi2True, nCategories, categories);
 }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    SHIM_GUARD(c) return p_fmi2SetupExperiment(c, toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+    SHIM_GUARD(c) return p_fmi2SetupExperiment(W(c), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { SHIM_GUARD(c) return p_fmi2EnterInitializationMode(c); }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { SHIM_GUARD(c) return p_fmi2ExitInitializationMode(c); }
-fmi2Status fmi2Terminate(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Terminate(c); }
-fmi2Status fmi2Reset(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Reset(c); }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { SHIM_GUARD(c) return p_fmi2EnterInitializationMode(W(c)); }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2ExitInitializationMode(W(c)));
+    }
+}
+fmi2Status fmi2Terminate(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Terminate(W(c)); }
+fmi2Status fmi2Reset(fmi2Component c) { SHIM_GUARD(c) return p_fmi2Reset(W(c)); }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    SHIM_GUARD(c) return p_fmi2GetReal(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2GetReal(W(c), vr, nvr, value);
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    SHIM_GUARD(c) return p_fmi2GetInteger(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2GetInteger(W(c), vr, nvr, value);
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    SHIM_GUARD(c) return p_fmi2GetBoolean(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2GetBoolean(W(c), vr, nvr, value);
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    SHIM_GUARD(c) return p_fmi2GetString(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2GetString(W(c), vr, nvr, value);
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    SHIM_GUARD(c) return p_fmi2SetReal(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2SetReal(W(c), vr, nvr, value);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-    SHIM_GUARD(c) return p_fmi2SetInteger(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2SetInteger(W(c), vr, nvr, value);
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-    SHIM_GUARD(c) return p_fmi2SetBoolean(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2SetBoolean(W(c), vr, nvr, value);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    SHIM_GUARD(c) return p_fmi2SetString(c, vr, nvr, value);
+    SHIM_GUARD(c) return p_fmi2SetString(W(c), vr, nvr, value);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    SHIM_GUARD(c) return p_fmi2GetFMUstate(c, FMUstate);
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2GetFMUstate(W(c), FMUstate));
+    }
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    SHIM_GUARD(c) return p_fmi2SetFMUstate(c, FMUstate);
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2SetFMUstate(W(c), FMUstate));
+    }
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    SHIM_GUARD(c) return p_fmi2FreeFMUstate(c, FMUstate);
+    SHIM_GUARD(c) return p_fmi2FreeFMUstate(W(c), FMUstate);
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
-    SHIM_GUARD(c) return p_fmi2SerializedFMUstateSize(c, FMUstate, size);
+    SHIM_GUARD(c) return p_fmi2SerializedFMUstateSize(W(c), FMUstate, size);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-    SHIM_GUARD(c) return p_fmi2SerializeFMUstate(c, FMUstate, serializedState, size);
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2SerializeFMUstate(W(c), FMUstate, serializedState, size));
+    }
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-    SHIM_GUARD(c) return p_fmi2DeSerializeFMUstate(c, serializedState, size, FMUstate);
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2DeSerializeFMUstate(W(c), serializedState, size, FMUstate));
+    }
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-    SHIM_GUARD(c) return p_fmi2GetDirectionalDerivative(c, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
+    SHIM_GUARD(c) return p_fmi2GetDirectionalDerivative(W(c), vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    SHIM_GUARD(c) return p_fmi2SetRealInputDerivatives(c, vr, nvr, order, value);
+    SHIM_GUARD(c) return p_fmi2SetRealInputDerivatives(W(c), vr, nvr, order, value);
 }
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[]) {
-    SHIM_GUARD(c) return p_fmi2GetRealOutputDerivatives(c, vr, nvr, order, value);
+    SHIM_GUARD(c) return p_fmi2GetRealOutputDerivatives(W(c), vr, nvr, order, value);
 }
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    SHIM_GUARD(c) return p_fmi2DoStep(c, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint);
+    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
+    return upgraded(inst, p_fmi2DoStep(W(c), currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint));
+    }
 }
-fmi2Status fmi2CancelStep(fmi2Component c) { SHIM_GUARD(c) return p_fmi2CancelStep(c); }
+fmi2Status fmi2CancelStep(fmi2Component c) { SHIM_GUARD(c) return p_fmi2CancelStep(W(c)); }
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    SHIM_GUARD(c) return p_fmi2GetStatus(c, s, value);
+    SHIM_GUARD(c) return p_fmi2GetStatus(W(c), s, value);
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    SHIM_GUARD(c) return p_fmi2GetRealStatus(c, s, value);
+    SHIM_GUARD(c) return p_fmi2GetRealStatus(W(c), s, value);
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    SHIM_GUARD(c) return p_fmi2GetIntegerStatus(c, s, value);
+    SHIM_GUARD(c) return p_fmi2GetIntegerStatus(W(c), s, value);
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    SHIM_GUARD(c) return p_fmi2GetBooleanStatus(c, s, value);
+    SHIM_GUARD(c) return p_fmi2GetBooleanStatus(W(c), s, value);
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    SHIM_GUARD(c) return p_fmi2GetStringStatus(c, s, value);
+    SHIM_GUARD(c) return p_fmi2GetStringStatus(W(c), s, value);
 }
