@@ -13,8 +13,10 @@ What must hold, through fmpy's ``getFMUstate`` / ``serializeFMUstate`` / ``deSer
   run bit for bit (exact equality: the same Python code on the same float64 values).
 
 pythonfmu 0.7's wrapper turns a Python exception in a state call into fmi2Fatal and drops the
-instance, and ignores the slave's return value there, so ``setFMUstate`` itself returns fmi2OK;
-the error status is the logger's. libcosimpy 0.0.6 (and the libcosimc it bundles) offers no state
+instance, and ignores the slave's return value there; the slave logs the refusal at error status and
+helicosim's shim binary (orchestrator/shim) turns that into fmi2Error as the call's status (with
+pythonfmu's own binary, where no compiler was found at build time, the call returns fmi2OK and the
+error is the logger's). libcosimpy 0.0.6 (and the libcosimc it bundles) offers no state
 saving, so there is no libcosim round trip to test.
 """
 import json
@@ -36,7 +38,17 @@ from tests.test_fmu_machinery import _toy_source
 from tests.test_model_state import fuselage_inputs, inflow_inputs, rotor_inputs
 
 H = math.radians(2.0) / 27.0
-FMI2_ERROR = 3
+FMI2_OK, FMI2_ERROR = 0, 3
+
+
+def refused_status(fmu_path) -> int:
+    """The status a refused restore returns: fmi2Error where the FMU's binary is helicosim's shim
+    (it returns the error the slave logged), fmi2OK with pythonfmu's own binary (which cannot)."""
+    import zipfile
+
+    with zipfile.ZipFile(fmu_path) as z:
+        shim = any(n.endswith("libpythonfmu-export.so") for n in z.namelist())
+    return FMI2_ERROR if shim else FMI2_OK
 
 
 @pytest.fixture(scope="module")
@@ -108,11 +120,17 @@ class Host:
             self.fmu.freeFMUstate(handle)
 
     def restore(self, blob: bytes) -> list[tuple[int, str]]:
-        """deSerializeFMUstate + setFMUstate; the (status, message) pairs they logged."""
+        """deSerializeFMUstate + setFMUstate; the (status, message) pairs they logged. The status the
+        restore returned is kept in ``last_status``."""
+        from fmpy.fmi1 import FMICallException
+
         before = len(self.log)
         handle = self.fmu.deSerializeFMUstate(blob)
+        self.last_status = FMI2_OK
         try:
             self.fmu.setFMUstate(handle)
+        except FMICallException as exc:
+            self.last_status = exc.status
         finally:
             self.fmu.freeFMUstate(handle)
         return self.log[before:]
@@ -169,6 +187,7 @@ def test_crafted_pickle_is_refused_and_its_marker_never_appears(real_fmus, host,
     logged = victim.restore(pickle.dumps(_MarkerPayload(marker)))
     assert not marker.exists()
     assert any(s == FMI2_ERROR and "setFMUstate refused" in m and "pickle" in m for s, m in logged), logged
+    assert victim.last_status == refused_status(real_fmus["fuselage"])
     np.testing.assert_array_equal(victim.outputs(), before[-1])
     np.testing.assert_array_equal(drive(victim, inputs, 3, 6), drive(witness, inputs, 3, 6))
     assert not marker.exists()
@@ -210,6 +229,7 @@ def test_bad_blobs_are_refused_and_the_instance_keeps_working(toy, host):
         logged = victim.restore(blob)
         errors = [m for s, m in logged if s == FMI2_ERROR]
         assert errors and "setFMUstate refused" in errors[0], (what, logged)
+        assert victim.last_status == refused_status(toy["a"]), what
         assert re.search(reason, errors[0]), (what, errors[0])
         np.testing.assert_array_equal(victim.outputs(), held, err_msg=what)
         np.testing.assert_array_equal(drive(victim, toy_inputs, k, k + 2), drive(witness, toy_inputs, k, k + 2),

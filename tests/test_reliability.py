@@ -326,9 +326,10 @@ def test_periodic_run_plot_reports_whether_it_is_periodic(tmp_path):
 
 # --- FMU failures are visible to a host that does not log --------------------------------------------
 def test_fmpy_simulate_fmu_says_why_the_fmu_stops(tmp_path):
-    """fmpy.simulate_fmu at its default log level ends early when an FMU discards a step; pythonfmu 0.7
-    forwards FMI log messages only to hosts that turn logging on, so the FMU also says why through
-    Python's logging (stderr in a host that configured none)."""
+    """fmpy.simulate_fmu at its default log level, an FMU that cannot make a step: with helicosim's shim
+    binary the step returns fmi2Error with the reason in the FMI log (pythonfmu 0.7 alone returns
+    fmi2Discard, which simulate_fmu takes for a normal end, and forwards FMI log messages only to hosts
+    that turn logging on); in both cases the FMU also says why through Python's logging."""
     fmu = build_fmu("inflow", tmp_path / "inflow", {"blades": 2, "stations": 4})
     script = textwrap.dedent(f"""\
         from fmpy import simulate_fmu
@@ -338,8 +339,18 @@ def test_fmpy_simulate_fmu_says_why_the_fmu_stops(tmp_path):
         """)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300,
                           env=dict(os.environ, PYTHONPATH=str(ROOT)))
-    assert done.returncode == 0, done.stderr
-    assert "rows 2" in done.stdout                       # fmpy stopped after the first step
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as z:
+        shim = any(n.endswith("libpythonfmu-export.so") for n in z.namelist())
+    if shim:
+        # helicosim's shim binary returns the error the slave logged: fmpy stops with an exception
+        # instead of a silently truncated result, and the reason reaches the FMI log
+        assert done.returncode != 0 and "fmi2DoStep failed with status 3 (error)" in done.stderr, done.stderr
+        assert "not finite" in done.stderr, done.stderr
+    else:
+        assert done.returncode == 0, done.stderr
+        assert "rows 2" in done.stdout                   # fmpy stopped after the first step
     assert "refuses to go on" in done.stderr and "do_step(t=0" in done.stderr, done.stderr
 
 

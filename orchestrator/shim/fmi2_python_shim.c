@@ -464,8 +464,9 @@ static void shim_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Statu
     if (!inst) return;
     if (status > inst->worst) inst->worst = status;
     if ((inst->host_logging || status >= fmi2Warning) && inst->host.logger)
-        inst->host.logger(inst->host.componentEnvironment, name ? name : "", status, category ? category : "",
-                          "%s", text);
+        /* the text as the format, every '%' doubled: right for hosts that format it and for hosts
+         * that show the message as it is */
+        log_message(&inst->host, name, status, category ? category : "", text);
 }
 
 /* the status of a call, fmi2Error when the slave logged an error during it */
