@@ -92,10 +92,15 @@ def component_names(spec: SystemSpec) -> dict[str, str]:
 
 
 def _models(spec: SystemSpec, names: dict[str, str]):
-    """In-process fuselage and rotor models with the system's parameters (for estimates and checks)."""
+    """In-process fuselage and rotor models with the system's parameters as the master would give them
+    (the system's rotor speed and the fuselage's atmosphere shared; for estimates and checks)."""
     from fmus.fuselage.model import FuselageModel
     from fmus.rotor.model import RotorModel
 
+    from .master import share_flight_condition
+
+    spec = copy.deepcopy(spec)
+    share_flight_condition(spec)
     fus = FuselageModel(**spec.components[names["fuselage"]].parameters)
     rotor_params = dict(spec.components[names["rotor"]].parameters)
     rotor_params.pop("station_r", None)
@@ -146,7 +151,7 @@ def check_flight_condition(spec: SystemSpec, names: dict[str, str] | None = None
         raise ConfigError(f"[components.{fus}.parameters] turn_rate = {fc.turn_rate:g} rad/s at {fc.airspeed:g} m/s "
                           f"is an impossible steady turn: load factor {fc.load_factor:.2f} (bank {bank:.1f} deg) "
                           f"exceeds {MAX_LOAD_FACTOR:g}; allowed |turn_rate| <= "
-                          f"{9.80665 * math.sqrt(MAX_LOAD_FACTOR ** 2 - 1) / max(fc.airspeed, 1e-9):.4g} rad/s")
+                          f"{9.80665 * math.sqrt(MAX_LOAD_FACTOR ** 2 - 1) / max(fc.airspeed * math.cos(fc.flight_path_angle), 1e-9):.4g} rad/s")
     _, rotor = _models(spec, names)
     cl_max = max_lift_coefficient(rotor)
     mean_cl = 6.0 * fc.cw_over_sigma * fc.load_factor
@@ -165,9 +170,10 @@ def first_guess(spec: SystemSpec, names: dict[str, str] | None = None) -> np.nda
 
     - the force the rotor must supply: the airframe's residual at zero attitude without the main
       rotor (drag D, weight times the load factor W n); it tilts forward by tau = atan(D / W n);
-    - pitch attitude -tau, roll 0;
+    - pitch attitude -tau, roll the coordinated bank atan(V psi_dot cos(gamma) / g);
     - C_T = W n / (rho A (Omega R)^2), inflow lambda = lambda_i + mu tau with lambda_i = C_T / (2 sqrt(mu^2 +
-      C_T / 2)); collective theta_75 = (2 C_T / (sigma a) + lambda / 2) / (1/3 + mu^2 / 2);
+      C_T / 2)); collective with the cyclic that cancels the flapping (tip-path-plane trim):
+      theta_75 = (6 C_T / (sigma a) (1 + 3/2 mu^2) + 3/2 lambda (1 - mu^2 / 2)) / (1 - mu^2 + 9/4 mu^4);
     - cyclic that cancels the flapping relative to the shaft, with the disk tilted back by the
       shaft tilt: theta_1s = -(8/3 mu theta_75 - 2 mu lambda) / (1 + 3/2 mu^2) + i_s,
       theta_1c = (4/3 mu beta_0) / (1 + mu^2 / 2), coning beta_0 = gamma/8 (theta_75 (1 + mu^2) - 4/3 lambda);
@@ -193,7 +199,8 @@ def first_guess(spec: SystemSpec, names: dict[str, str] | None = None) -> np.nda
     a_slope, sigma, mu = 5.73, fc.solidity, fc.mu
     lam_i = ct / (2.0 * math.sqrt(mu ** 2 + ct / 2.0))
     lam = lam_i + mu * tau
-    theta75 = (2.0 * ct / (sigma * a_slope) + lam / 2.0) / (1.0 / 3.0 + mu ** 2 / 2.0)
+    theta75 = (6.0 * ct / (sigma * a_slope) * (1.0 + 1.5 * mu ** 2) + 1.5 * lam * (1.0 - mu ** 2 / 2.0)) \
+        / (1.0 - mu ** 2 + 2.25 * mu ** 4)
     lock = d.main_rotor.lock_number
     beta0 = lock / 8.0 * (theta75 * (1.0 + mu ** 2) - 4.0 / 3.0 * lam)
     theta1s = -(8.0 / 3.0 * mu * theta75 - 2.0 * mu * lam) / (1.0 + 1.5 * mu ** 2) + d.shaft_tilt
@@ -212,7 +219,8 @@ def first_guess(spec: SystemSpec, names: dict[str, str] | None = None) -> np.nda
         mu_tr = fc.airspeed / tip_tr
         lam_tr = ct_tr / (2.0 * math.sqrt(mu_tr ** 2 + ct_tr / 2.0))
         tail = (2.0 * ct_tr / (tr.solidity * tr.data.lift_slope) + lam_tr / 2.0) / (1.0 / 3.0 + mu_tr ** 2 / 2.0)
-    return np.array([theta75, sw_1c, sw_1s, tail, -tau, 0.0])
+    bank = math.atan(fc.airspeed * fc.turn_rate * math.cos(fc.flight_path_angle) / d.gravity)
+    return np.array([theta75, sw_1c, sw_1s, tail, -tau, bank])
 
 
 @dataclass
@@ -284,9 +292,9 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
                   tolerance: float = 1e-2, max_iterations: int = 20, revolutions: int = 2,
                   cold_start: bool = True, x0: np.ndarray | None = None,
                   say: Callable[[str], None] | None = None, keep_master: bool = False):
-    """Trim the aircraft of ``spec`` (module docstring). Returns (AircraftTrimResult, master or None):
-    the master, at the trimmed periodic state, when ``keep_master`` (for free flight); else it is
-    terminated. ``tolerance`` is relative to the residual scales (1 % of the weight in N, the same in
+    """Trim the aircraft of ``spec`` (module docstring). Returns (AircraftTrimResult, master or None,
+    component names): the master, at the trimmed periodic state, when ``keep_master`` (for free
+    flight); else it is terminated. ``tolerance`` is relative to the residual scales (1 % of the weight in N, the same in
     N m), so the default leaves at most 1e-4 W and 1e-4 W x 1 m."""
     say = say or (lambda m: None)
     start = time.perf_counter()
@@ -310,7 +318,7 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
                 "4 deg steps)")
             m1 = build_master(small, fmu_dir=fmu_dir, backend="in-process")
             try:
-                t1 = PeriodicTrim(m1, unknowns, targets, h=small.step_time, rotor_speed=fc.rotor_speed,
+                t1 = PeriodicTrim(m1, unknowns, targets, h=small.step_time, rotor_speed=small.settings["rotor_speed"],
                                   revolutions=revolutions, say=say)
                 r1 = t1.solve(x, tol=max(tolerance, 1e-2), max_iterations=max_iterations)
             finally:
@@ -331,11 +339,11 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
         x = np.asarray(x0, dtype=float)
     master = build_master(spec, fmu_dir=fmu_dir, backend=backend, progress=say)
     try:
-        trim = PeriodicTrim(master, unknowns, targets, h=spec.step_time, rotor_speed=fc.rotor_speed,
+        trim = PeriodicTrim(master, unknowns, targets, h=spec.step_time, rotor_speed=spec.settings["rotor_speed"],
                             revolutions=revolutions, say=say)
         trim._apply(x)
         n = trim.steps_per_rev
-        say("  stage 2: the system as given; settling 2 revolutions at the first guess")
+        say("  stage 2: the system as given; settling 2 revolutions at the starting point")
         for k in range(2 * n):
             master.do_step(trim.time + k * trim.h, trim.h)
         trim.time += 2 * n * trim.h
@@ -344,7 +352,7 @@ def trim_aircraft(spec: SystemSpec, *, fmu_dir: str = "helicosim_fmus", backend:
         stages.append({"stage": "full", "converged": res.converged, "evaluations": trim.evaluations,
                        "unknowns_deg": (res.unknowns / DEG).tolist()})
         record = record_for_report(master, names)
-        last = master.run(trim.time, trim.h, n, record, fc.rotor_speed)
+        last = master.run(trim.time, trim.h, n, record, spec.settings["rotor_speed"])
         trim.time += n * trim.h
         revs += 1
         result = AircraftTrimResult(bool(res.converged), res.unknowns, res, last, fc, time.perf_counter() - start,

@@ -208,7 +208,7 @@ class PeriodicTrim:
         stalled = False
         for it in range(1, max_iterations + 1):
             if np.max(np.abs(r)) < tol and per < tol:
-                return TrimResult(True, x, r, it - 1, self.evaluations, per, history, measured, jac)
+                return TrimResult(True, x, r, len(history) - 1, self.evaluations, per, history, measured, jac)
             if jac is None:
                 jac, r = self._jacobian(x, steps)
                 fresh = True
@@ -250,6 +250,7 @@ class PeriodicTrim:
                 stalled = True
                 break
             fresh = False
+            borrowed = False                   # after one accepted step, it is this problem's Broyden Jacobian
             s = x_new - x
             y = r_new - r
             if np.dot(s, s) > 0:

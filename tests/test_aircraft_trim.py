@@ -163,7 +163,9 @@ def test_bad_flight_conditions_are_refused_before_running(tmp_path, capsys, fuse
 
 def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
     """The serialised state of a prescribed fuselage FMU loads into a free instance of the same FMU
-    (the trim's release): the free airframe's first outputs equal the prescribed ones."""
+    (the trim's release), and the free FMU then flies as an in-process free model that took the
+    in-process prescribed model's state does (independent of the FMU's stored outputs)."""
+    from fmus.fuselage.model import FuselageModel
     from orchestrator.master import ensure_fmu
     from orchestrator.components import FmuComponent
 
@@ -171,6 +173,10 @@ def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
     common = dict(airspeed=60.0, altitude=500.0)
     prescribed = FmuComponent("fus", path, dict(common, mode="prescribed"))
     free = FmuComponent("fus", path, dict(common, mode="free", pitch=-0.05, roll=0.02))
+    ref_prescribed = FuselageModel(**common, mode="prescribed")
+    ref_free = FuselageModel(**common, mode="free", pitch=-0.05, roll=0.02)
+    ref_prescribed.initialize(0.0)
+    ref_free.initialize(0.0)
     try:
         u = prescribed.input_starts.copy()
         u[:7] = [1000.0, -500.0, -7.0e4, 2000.0, -3000.0, 1.5e4, 0.14]
@@ -179,17 +185,21 @@ def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
         for k in range(5):
             prescribed.set_inputs(u)
             prescribed.step(k * h, h)
-        before = prescribed.outputs()
+            ref_prescribed.set_inputs(u)
+            ref_prescribed.step(k * h, h)
         free.import_state(prescribed.export_state())
-        after = free.outputs()
+        ref_free.set_state(ref_prescribed.get_state())
         names = free.output_names
-        i = names.index("residual.F[1]")
-        np.testing.assert_allclose(after[i:i + 6], before[i:i + 6], rtol=1e-12, atol=1e-9)
-        j = names.index("theta")
-        assert after[j] == pytest.approx(-0.05, abs=1e-12) and after[names.index("phi")] == pytest.approx(0.02, abs=1e-12)
-        free.set_inputs(u)
-        free.step(5 * h, h)                 # and it flies: the unbalanced loads accelerate it
-        assert not np.allclose(free.outputs()[names.index("w")], before[names.index("w")])
+        after = free.outputs()
+        assert after[names.index("theta")] == pytest.approx(-0.05, abs=1e-12)
+        assert after[names.index("phi")] == pytest.approx(0.02, abs=1e-12)
+        for k in range(5, 8):                       # it flies: the unbalanced loads accelerate it
+            free.set_inputs(u)
+            free.step(k * h, h)
+            ref_free.set_inputs(u)
+            ref_free.step(k * h, h)
+        np.testing.assert_allclose(free.outputs(), ref_free.outputs(), rtol=1e-12, atol=1e-9)
+        assert abs(free.outputs()[names.index("w")] - after[names.index("w")]) > 1e-3
     finally:
         prescribed.terminate()
         free.terminate()

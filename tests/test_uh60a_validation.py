@@ -53,11 +53,14 @@ MISSES = {
 }
 
 
+def test_c8534_trims(c8534):
+    assert c8534["converged"] and c8534["periodicity"] < 1e-2
+
+
 @pytest.mark.parametrize("quantity", ["theta0", "theta1c", "theta1s", "theta0_tail", "pitch", "roll"])
 def test_c8534_table2_within_target(c8534, quantity, request):
     if quantity in MISSES:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=MISSES[quantity]))
-    assert c8534["converged"]
+        request.applymarker(pytest.mark.xfail(strict=True, raises=AssertionError, reason=MISSES[quantity]))
     row = {r["quantity"]: r for r in c8534["table2"]}[quantity]
     print(row)
     assert abs(row["helicosim_minus_flight_test"]) <= TARGET_DEG
@@ -69,7 +72,7 @@ def test_c8534_negative_lift_on_the_advancing_side(c8534):
     assert f["negative"] and f["on_advancing_side"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
     "C9017 does not trim as shipped: with the definition's tip-loss factor (0.95) at the assumed condition "
     "(16,000 lb, rho 0.651 kg/m^3, tip Mach 0.70) the Newton iteration ends on a deep-stall branch (collective "
     "21.8-22.3 deg, 3.1 MW, tail rotor 28-30 deg) whose residual stops falling at 0.04-0.6 of 1 % of the "

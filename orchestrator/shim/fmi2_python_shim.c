@@ -441,8 +441,11 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
  * host instantiated with logging on, and it cannot return fmi2Error from Python (a failed step is
  * fmi2Discard, a state call fmi2OK whatever the slave said). So the shim instantiates pythonfmu with
  * logging on, passes the host every warning and error (and the rest only when the host asked for
- * logging), and returns fmi2Error from a step or state call during which the slave logged an error:
- * a refused FMU state, or a step the FMU cannot make, is an error status with its reason in the log. */
+ * logging), and returns fmi2Error from a step, a state restore or the end of initialisation during
+ * which the slave logged an error: a refused FMU state, or a step the FMU cannot make, is an error
+ * status with its reason in the log (helicosim's instances stay usable after it: a refused restore
+ * changes nothing, a failed step is undone by restoring a state). Taking or serialising a state
+ * keeps pythonfmu's status, so a host never holds a state object from a call it saw fail. */
 typedef struct {
     fmi2Component wrapped;
     fmi2CallbackFunctions host;
@@ -456,11 +459,10 @@ typedef struct {
 static void shim_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...) {
     shim_instance *inst = (shim_instance *)env;
+    /* pythonfmu passes the Python text as the "format" with no arguments: it is literal text (a
+     * traceback may hold "%s"), never formatted here */
     char text[REPORT_SIZE];
-    va_list ap;
-    va_start(ap, message);
-    vsnprintf(text, sizeof text, message ? message : "", ap);
-    va_end(ap);
+    snprintf(text, sizeof text, "%s", message ? message : "");
     if (!inst) return;
     if (status > inst->worst) inst->worst = status;
     if ((inst->host_logging || status >= fmi2Warning) && inst->host.logger)
@@ -554,9 +556,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
-    return upgraded(inst, p_fmi2GetFMUstate(W(c), FMUstate));
-    }
+    SHIM_GUARD(c) return p_fmi2GetFMUstate(W(c), FMUstate);
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
@@ -570,9 +570,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     SHIM_GUARD(c) return p_fmi2SerializedFMUstateSize(W(c), FMUstate, size);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-    SHIM_GUARD(c) { shim_instance *inst = (shim_instance *)c; inst->worst = fmi2OK;
-    return upgraded(inst, p_fmi2SerializeFMUstate(W(c), FMUstate, serializedState, size));
-    }
+    SHIM_GUARD(c) return p_fmi2SerializeFMUstate(W(c), FMUstate, serializedState, size);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
