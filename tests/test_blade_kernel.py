@@ -209,10 +209,11 @@ def test_integrator_state_round_trip_continues_identically():
     s = integ.initial_state(3, loads)
     for _ in range(2):
         s, _ = integ.step(s, h, loads, loads.tangent)
-    saved = integ.get_state()
-    assert all(isinstance(v, np.ndarray) for v in saved.values()) and saved["iteration_inverse_t"].ndim == 3
+    saved = integ.get_state(3)
+    assert all(isinstance(v, np.ndarray) for v in saved.values()) and int(saved["factor_kind"]) == integ.FACTOR_PER_BLADE
     fresh.set_state(saved)
     a, _ = integ.step(s.copy(), h, loads, loads.tangent)
     b, _ = fresh.step(s.copy(), h, loads, loads.tangent)
     assert np.array_equal(a.a, b.a) and np.array_equal(a.x, b.x)
-    assert integ.get_state()["counters"].tolist() == fresh.get_state()["counters"].tolist()
+    mine, theirs = integ.get_state(3), fresh.get_state(3)
+    assert all(np.array_equal(mine[k], theirs[k]) for k in mine)

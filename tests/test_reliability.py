@@ -383,8 +383,11 @@ def test_extraction_root_avoids_non_ascii_and_hash(monkeypatch, tmp_path):
 # --- Ctrl-C and SIGTERM -----------------------------------------------------------------------------
 def _start_and_signal(tmp_path, system, signum, env_tmp):
     env = dict(os.environ, PYTHONPATH=str(ROOT), TMPDIR=str(env_tmp))
+    # the child gets the default SIGINT disposition even when the suite itself runs with SIGINT ignored
+    # (a background job), where Python would keep ignoring it
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(system)], cwd=tmp_path, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = b""
     deadline = time.monotonic() + 120
     while b"step " not in seen and time.monotonic() < deadline:   # stepping has begun

@@ -73,11 +73,11 @@ def test_c8534_negative_lift_on_the_advancing_side(c8534):
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "C9017 does not trim as shipped: with the definition's tip-loss factor (0.95) at the assumed condition "
-    "(16,000 lb, rho 0.651 kg/m^3, tip Mach 0.70) the Newton iteration ends on a deep-stall branch (collective "
-    "21.8-22.3 deg, 3.1 MW, tail rotor 28-30 deg) whose residual stops falling at 0.04-0.6 of 1 % of the "
-    "weight; with lift to the tip (tip_loss_factor 1.0) it trims in 34 s (collective 11.6 deg, 1233 kW) "
-    "and shows two moment stalls at 222 and 308 deg with their lift overshoots"))
+    "C9017 as shipped (the definition's tip-loss factor 0.95, the assumed 16,000 lb at rho 0.651 kg/m^3 and tip "
+    "Mach 0.70) trims only on a deep-stall branch (collective 22.5 deg, 3.1 MW, tail rotor 29.8 deg): the moment "
+    "stalls at 192 and 262 deg, the first without a lift overshoot; with lift to the tip (tip_loss_factor 1.0) it "
+    "trims at collective 11.6 deg and 1233 kW and shows both cycles, at 222 and 308 deg, each after its lift "
+    "overshoot"))
 def test_c9017_two_dynamic_stall_cycles(c9017):
     f = c9017["airload_features"]["retreating_side_moment_stall"]
     print(f)

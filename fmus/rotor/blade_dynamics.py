@@ -117,21 +117,6 @@ class BladeIntegrator:
         self.blade_force_evaluations = 0
         self.steps = 0
 
-    def get_state(self) -> dict:
-        """What ``step`` changes besides the BladeState: the iteration matrices (inverted, transposed;
-        (n, n) until a blade's first refresh, then (B, n, n)) with their step, and the counters. Plain
-        numpy arrays; ``set_state`` takes the same dict."""
-        h, inv_t = self._factor_h if self._factor_h is not None else (np.nan, np.zeros((0, 0)))
-        return {"iteration_step": np.array(h), "iteration_inverse_t": inv_t.copy(),
-                "counters": np.array([self.tangent_refreshes, self.loose_steps, self.blade_force_evaluations,
-                                      self.steps], dtype=np.int64)}
-
-    def set_state(self, state: dict) -> None:
-        h, inv_t = float(state["iteration_step"]), np.array(state["iteration_inverse_t"], dtype=float)
-        self._factor_h = None if not np.isfinite(h) else (h, inv_t)
-        self.tangent_refreshes, self.loose_steps, self.blade_force_evaluations, self.steps = (
-            int(c) for c in state["counters"])
-
     @property
     def n(self) -> int:
         return self.phi.shape[1]
