@@ -44,6 +44,11 @@ def _load_numba() -> tuple[Any, str]:
         return None, "compiled kernels switched off (HELICOSIM_COMPILED=0)"
     os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
     try:
+        # the cache holds numba's pickled index: a folder of the user's own (0700 when we create it)
+        os.makedirs(cache_dir(), mode=0o700, exist_ok=True)
+    except OSError:
+        pass                               # numba reports an unusable cache itself and runs uncached
+    try:
         import numba  # noqa: PLC0415  (optional dependency)
     except Exception as exc:  # ImportError, or a broken llvmlite
         return None, f"numba is not importable ({type(exc).__name__}: {exc}); using the reference numpy path"
