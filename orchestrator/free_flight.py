@@ -95,7 +95,9 @@ def fly(master: Master, spec: SystemSpec, names: dict[str, str], t0: float, seco
 
 
 def response_summary(result: FlightResult, settle_window: float = 1.0) -> dict[str, float]:
-    """Drift over the first ``settle_window`` seconds and the pitch-rate response to the step."""
+    """Drift over the first ``settle_window`` seconds and the pitch-rate response to the step. The
+    largest body rate is given instantaneous (with the blade-passage vibration of the airframe) and
+    averaged over each revolution (the rigid-body motion)."""
     t = result.series("time") - result.series("time")[0]
     fus = [n for n in result.output_names if n.endswith(".theta")][0].rsplit(".", 1)[0]
     theta, phi = result.series(f"{fus}.theta"), result.series(f"{fus}.phi")
@@ -106,6 +108,12 @@ def response_summary(result: FlightResult, settle_window: float = 1.0) -> dict[s
                "pitch_change_deg_first_s": float(np.degrees(np.max(np.abs(theta[first] - theta[0])))),
                "roll_change_deg_first_s": float(np.degrees(np.max(np.abs(phi[first] - phi[0])))),
                "max_rate_deg_s_first_s": float(np.degrees(np.max(np.abs(rates[first]))))}
+    azimuth = result.series("azimuth")
+    per_rev = int(round(360.0 / max(float(np.median(np.diff(azimuth))), 1e-9)))
+    if 1 < per_rev <= int(np.count_nonzero(first)):
+        kernel = np.ones(per_rev) / per_rev
+        mean_rates = np.column_stack([np.convolve(rates[first, j], kernel, mode="valid") for j in range(3)])
+        summary["max_revolution_mean_rate_deg_s_first_s"] = float(np.degrees(np.max(np.abs(mean_rates))))
     if result.step_time is not None:
         q = result.series(f"{fus}.q")
         k0 = int(np.searchsorted(t, result.step_time - 1e-12))

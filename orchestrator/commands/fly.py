@@ -81,7 +81,8 @@ def run(args) -> int:
     for p in (out, png, js):
         print(f"wrote {p}")
     print(f"first second: attitude change {summary['attitude_change_deg_first_s']:.3f} deg, largest rate "
-          f"{summary['max_rate_deg_s_first_s']:.3f} deg/s"
+          f"{summary['max_rate_deg_s_first_s']:.3f} deg/s (revolution mean "
+          f"{summary.get('max_revolution_mean_rate_deg_s_first_s', float('nan')):.3f} deg/s)"
           + (f"; nose-down pitch rate {summary['nose_down_after_s']:.3f} s after the cyclic step"
              if "nose_down_after_s" in summary else ""))
     return 0
