@@ -1,6 +1,6 @@
 """Inflow steps per second (set_inputs + step + outputs, in-process) for 4 blades x 20 stations.
 
-Cases: Peters-He at Q = 4 and Q = 12 (the issue's benchmark), Pitt-Peters and uniform for
+Cases: Peters-He at Q = 4 and Q = 12 (the benchmark the speed work reports), Pitt-Peters and uniform for
 comparison, at the default communication step (2 deg of azimuth) and near the limit (4.5 deg),
 in forward flight (mu = 0.3, the skew and mass flow change the matrices every step) with a
 realistic azimuth-varying loading. Prints one JSON object with wall-clock and CPU-time rates

@@ -1,4 +1,4 @@
-"""The two back ends of the component contract (DESIGN.md section 3).
+"""The two back ends of the component contract (docs/design.md, section 3).
 
 ``InProcess`` wraps a ``ComponentModel`` object directly (the reference, and what unit tests
 use); ``FmuComponent`` drives a co-simulation FMU through fmpy's low-level ``FMU2Slave`` with

@@ -1,11 +1,11 @@
-"""Build the helicosim FMUs with pythonfmu (DESIGN.md section 9).
+"""Build the helicosim FMUs with pythonfmu (docs/design.md, section 9).
 
 For component ``name`` (``fuselage``, ``rotor``, ``inflow``) the build
 
 1. stages the ``fmus`` package under a namespace of its own, ``helicosim_<name>_<sizes>_<digest>``
    (only ``common``, the component's sub-package and ``data``; ``namespace_of``), so that FMUs
    loaded into one process never resolve each other's modules, also two FMUs of one kind with other
-   sizes (shared/references/fmi_toolchain.md, "Building");
+   sizes (pythonfmu's builder, as measured for version 0.7);
 2. writes a slave script ``<namespace>_slave.py`` that subclasses the component's
    ``slave.py`` class with the structural sizes fixed at build time (blades, stations);
 3. runs ``pythonfmu``'s builder with state handling enabled;

@@ -44,7 +44,7 @@ def test_flap_cantilever_wright_table():
     """Wright, Smith, Thresher & Wang (1982) J. Appl. Mech. 49:197, as tabulated by Bir (2009)
     Table 3a (3 decimals): uniform rotating cantilever, flap modes 1-3 for lambda = 0..12.
 
-    Tolerance 1e-3 absolute (the issue's), with 36 equal elements: the Hermite discretisation
+    Tolerance 1e-3 absolute (the table's precision), with 36 equal elements: the Hermite discretisation
     error of mode 3 is then 1.2e-4 and the published 3-decimal values are double-rounded by up
     to 8e-4 (pitfall 1 of the reference notes). The own 60-digit Frobenius values in the same
     file are checked at 2e-4 absolute for modes 1-3.

@@ -1,4 +1,4 @@
-"""UH-60A blade (shipped definition fmus/data/uh60a/uh60a_blade.toml) against the seed's Table 1.
+"""UH-60A blade (shipped definition fmus/data/uh60a/uh60a_blade.toml) against Li & Chen 2010, Table 1.
 
 Reference: Li & Chen (2010) Table 1, UMARC column (Sitaraman 2003 as quoted), per-rev rotating
 natural frequencies at 27.0 rad/s, transcribed in fmus/data/uh60a/flight_test_counters.json.
@@ -44,7 +44,7 @@ def test_mass_properties_match_genhel(uh60a):
 
 
 def test_table1_flap_and_lag_within_5_percent(uh60a):
-    """Each flap and lag mode of Table 1 within 5 % of UMARC (the issue's tolerance; the seed's own
+    """Each flap and lag mode of Table 1 within 5 % of UMARC (the project's tolerance; Li & Chen's own
     calculation differs from UMARC by up to 2 % for these modes). Torsion is printed, not asserted
     here: it is set by the assumed pitch-link stiffness (next test)."""
     _, res = uh60a

@@ -1,6 +1,6 @@
 """The FMU machinery (generic slave, build, fmpy back end) on closed-form toy models.
 
-What must hold (DESIGN.md sections 3, 5, 9; shared fmi_toolchain notes): the FMU passes
+What must hold (docs/design.md, sections 3, 5, 9; shared fmi_toolchain notes): the FMU passes
 ``fmpy validate``, declares units, takes parameters (real, string, arrays), gives the same
 numbers as the in-process model through the master (to round-off: identical float64 math),
 survives NaN inputs, exceptions and bad parameters with an error status carrying the message,

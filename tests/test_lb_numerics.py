@@ -65,7 +65,7 @@ def test_attached_flow_accurate_with_steps_ten_times_the_impulsive_time_constant
 
 
 def test_shed_wake_switch_removes_the_circulatory_lag():
-    """With shed_wake=False the effective angle equals the 3/4-chord angle at every step (seed, end of 2.3:
+    """With shed_wake=False the effective angle equals the 3/4-chord angle at every step (Li & Chen 2010, end of section 2.3:
     the shed-wake rows of B are zero); with the lag it does not (k = 0.1: Theodorsen-like lag)."""
     no_wake = oscillate(SC1095, 90, mean=4.0, amp=2.0, shed_wake=False)
     assert np.max(np.abs(no_wake[:, 2] - no_wake[:, 3])) < 1e-12

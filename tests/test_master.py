@@ -1,4 +1,4 @@
-"""The fixed-step master: coupling schemes, step limits, wiring and results (DESIGN.md section 7).
+"""The fixed-step master: coupling schemes, step limits, wiring and results (docs/design.md, section 7).
 
 Reference: the closed loop x' = -k x of an integrator and a gain has x(t) = x0 exp(-k t). A
 zero-order-hold co-simulation of it is a first-order method: its global error falls linearly

@@ -5,7 +5,7 @@ Reference: ``tests/reference_bemt.py`` (independent of fmus/rotor): blade-elemen
 uniform momentum inflow, the UH-60A chord and twist from the shipped blade CSV, the shipped GenHel
 SC1095/SC1094R8 tables, 2000 panels (quadrature error < 1e-6). The rotor runs with rigid blades,
 quasi-steady airfoil tables and the uniform-inflow model, coupled through the master; the rotor
-integrates over 20 equal-area strips (midpoint rule), so the tolerance of 2 % (the issue's)
+integrates over 20 equal-area strips (midpoint rule), so the tolerance of 2 %
 covers the strip quadrature and the remaining approach to the periodic state (the last revolution
 changes by < 0.3 % from the one before).
 """

@@ -1,4 +1,4 @@
-"""Generic pythonfmu co-simulation slave for any ``ComponentModel`` (DESIGN.md sections 2, 5, 9).
+"""Generic pythonfmu co-simulation slave for any ``ComponentModel`` (docs/design.md, sections 2, 5, 9).
 
 A component's ``slave.py`` subclasses ``ModelSlave`` and names its model class; everything else
 is here, once:
@@ -6,7 +6,7 @@ is here, once:
 - the variables of the model (``model.variables()``) are registered in their order, with Real
   variables first so that a value reference is an index into one float64 array;
 - ``get_real``/``set_real`` are vectorised over that array (pythonfmu's default loops in Python
-  per variable; see shared/references/fmi_toolchain.md, "Per-call cost");
+  per variable, measured at tens of microseconds per call);
 - parameters set by the host during initialisation are collected and the model is rebuilt with
   them in ``exit_initialization_mode`` (array parameters ``foo[i]`` map to keyword ``foo``);
 - every exception inside the FMI calls is caught, logged through the FMI logger (and, as one line, through

@@ -1,6 +1,6 @@
 """The 15-degree-of-freedom rotor-blade beam element: shape functions, Gauss quadrature, dof map.
 
-Element of Sivaneri & Chopra (AIAA J 20(5), 1982), used by UMARC and by the seed (Li & Chen 2010,
+Element of Sivaneri & Chopra (AIAA J 20(5), 1982), used by UMARC and by Li & Chen (2010,
 section 2.3: "each beam element consists of fifteen degrees of freedom"):
 
 * axial u: cubic Lagrange, 4 nodes at xi = 0, 1/3, 2/3, 1 (two interior nodes);

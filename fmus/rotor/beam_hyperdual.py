@@ -7,11 +7,11 @@ A hyper-dual number is ``a + b e1 + c e2 + d e1 e2`` with ``e1**2 = e2**2 = 0`` 
     f(x) + e1 Df[p] + e2 Df[r] + e1 e2 (D2f[p, r] + Df[s])
 
 with no truncation or cancellation error. The blade uses this to obtain, numerically and without
-any symbolic expansion (the point of the seed's implicit formulation):
+any symbolic expansion (the point of Li & Chen's implicit formulation):
 
 * the deformed triad T_du and its span derivative T_du,x together with their derivatives with
-  respect to the kinematic variables (structural operator, seed Eqs. 4, A1, 16-17);
-* the velocity and the second time derivative of a material point (inertial operator, seed
+  respect to the kinematic variables (structural operator, Li & Chen 2010 Eqs. 4, A1, 16-17);
+* the velocity and the second time derivative of a material point (inertial operator, Li & Chen 2010
   Eqs. 19 and 23: with ``p = r = q_dot`` and ``s = q_ddot`` the e1e2 part is the acceleration).
 
 Each component is a numpy array (real or complex: the arithmetic is complex-analytic, so a

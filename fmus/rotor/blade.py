@@ -1,6 +1,6 @@
 """Elastic rotor blade: assembly of the 15-dof elements, boundary conditions and the time-domain API.
 
-Implements seed Eq. (2) for one or more blades (B on a leading axis):
+Implements Li & Chen 2010, Eq. (2), for one or more blades (B on a leading axis):
 ``P_I + P_S + P_A + P_D = 0`` written as ``M(q) q_ddot = f(q, q_dot, t, hub, pitch, airloads)``
 with M the numerically collected mass matrix of Eq. (23) (``inertial_loads``), P_S the implicit
 structural operator (``structural_operator``, Eqs. 4-17), P_A the given section airloads
@@ -13,7 +13,7 @@ Root modelling (the blade definition, ``blade_definition``):
   damper act on them. ``cantilever``: u = v = w = v_x = w_x = 0 at the clamp.
 * torsion: ``spring`` -- a pitch-link spring ``k (phi(0))`` resists the elastic twist at the root;
   the commanded pitch theta_c is the root pitch of the undeformed blade, so the geometric pitch is
-  theta_G(x) = theta_c + twist(x) (the seed's definition) and phi is the elastic rotation about
+  theta_G(x) = theta_c + twist(x) (Li & Chen's definition) and phi is the elastic rotation about
   the deformed axis measured from it. ``clamped``: phi(0) = 0.
 * precone: the undeformed elastic axis is raised by the precone angle at the hinge.
 
@@ -48,7 +48,7 @@ class SectionAirloads:
     r: (K,) stations, m from the rotation axis (inside [hinge_offset, radius]); force: (B, K, 3)
     force per unit span (N/m); moment: (B, K, 3) moment per unit span about the elastic axis
     (N m/m), or None; ``frame``: "deformed" (components in the deformed triad e_d, the frame of
-    the seed's Eq. 26) or "undeformed" (e_u). ``width`` (K,) m: the span each station represents
+    Li & Chen's Eq. 26) or "undeformed" (e_u). ``width`` (K,) m: the span each station represents
     (strip theory); None -> midpoints between stations, clipped to the blade.
     The loads enter by virtual work at the stations (point loads f_k width_k through the shape
     functions, the midpoint rule of int f H dr), the moment through the virtual rotation of the
@@ -590,7 +590,7 @@ class ElasticBlade:
 
     def hub_coupling_matrix(self, q, q_dot, t=0.0, hub=None, control_pitch=0.0, pitch_rate=0.0,
                             pitch_acceleration=0.0) -> np.ndarray:
-        """d f / d (a_hub, alpha_hub), (B, n_dof, 6): the hub-acceleration columns of the seed's
+        """d f / d (a_hub, alpha_hub), (B, n_dof, 6): the hub-acceleration columns of Li & Chen's
         Eq. (23) for a tightly coupled rotor-fuselage solve (Eq. 3); accelerations in frame S.
         f is linear in them, so the columns are exact differences of unit cases."""
         q, q_dot = self._check_q(q), self._check_q(q_dot, "q_dot")

@@ -1,6 +1,6 @@
 """User-written blade definition: a TOML file ``[blade]`` plus a CSV of sectional properties.
 
-Format (SI units; issue 3, README "Blade definition")::
+Format (SI units; README "Aircraft and blade definitions")::
 
     [blade]
     radius = 8.178               # m, rotation axis to tip (along the undeformed blade axis)

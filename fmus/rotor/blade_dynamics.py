@@ -1,6 +1,6 @@
 """Time integration of the elastic blades: Newmark average acceleration with modified Newton.
 
-Solves the blade equations of motion of the seed (Eq. 2, in the form M(q) q_ddot = f(q, q_dot, t),
+Solves the blade equations of motion of Li & Chen 2010 (Eq. 2, in the form M(q) q_ddot = f(q, q_dot, t),
 ``fmus/rotor/blade.py``) over one sub-step, for B blades at once, in one of three bases:
 
 - ``physical``: every free dof of the finite-element model;

@@ -4,11 +4,11 @@ Newmark/modified-Newton sub-step and the hub loads, each one compiled call (docs
 
 The arithmetic is that of the reference numpy implementation, written out per point:
 
-* inertial loads (seed Eqs. 18-22, ``inertial_loads``): section kinematics of each inertia point on
+* inertial loads (Li & Chen 2010 Eqs. 18-22, ``inertial_loads``): section kinematics of each inertia point on
   the basis (1, y0, z0), the triad T_du of Eq. (4) and its exact derivatives (the closed-form
   angular velocity of ``structural_operator.triad_derivatives``), the absolute acceleration of
   Eq. (19) without E q_ddot, and the virtual work with E = d rho / d q_e;
-* structural loads (seed Eqs. 4-17, ``structural_operator.section_loads``): the generalised
+* structural loads (Li & Chen 2010 Eqs. 4-17, ``structural_operator.section_loads``): the generalised
   strains of Eq. (A1) with their exact derivatives, four-fibre Green strains, stresses and
   resultants (Eqs. 5-15), the operators conjugate to the strains and the Gauss quadrature of
   Eq. (17). The inertia points of the distributed mass are the structural Gauss points, so the

@@ -1,8 +1,8 @@
-"""Inertial loads of the elastic blade from the absolute acceleration of each point (seed
+"""Inertial loads of the elastic blade from the absolute acceleration of each point (Li & Chen 2010,
 section 2.3 (2), Eqs. 18-24).
 
 Position of a section point relative to the hub centre, rotating-frame components (Eq. 5 with
-the warping neglected, as the seed does for the inertia, Eq. 18)::
+the warping neglected, as Li & Chen do for the inertia, Eq. 18)::
 
     rho = e x_r + P^T [ (x0 + u, v, w) + y0 s_2 + z0 s_3 ]
 
@@ -20,13 +20,13 @@ relative velocity, the q_ddot-free acceleration of each point and E = d rho / d 
 the exact first and second derivatives of T_du (``structural_operator.triad_derivatives``: the
 triad's angular velocity along k_dot, its rate with k_ddot, and one variation per kinematic
 variable), so no term of Eq. (19) is expanded by hand. Section integration (Eqs. 20-21): as
-the seed writes a_P in terms of the cross-section coordinates (Eq. 7 form), rho, E and a_P are
+Li & Chen write a_P in terms of the cross-section coordinates (Eq. 7 form), rho, E and a_P are
 linear in (1, y0, z0); the section integrals then reduce to the mass moments
 mu_ab = int rho phi_a phi_b dA (mass, c.g. offset, the two second moments), exactly. Point masses are sections with mu_00 = mass only.
 
 Nodal loads (Eq. 22) are formed by virtual work with the exact virtual displacement of each
 point, P_I = int rho E^T (g - a_P) dA dx, and the mass matrix M = int rho E^T E dA dx. This is the Galerkin
-projection of the seed's p_I, q_I; the seed's Eq. (22) is its form with the section rotation
+projection of Li & Chen's p_I, q_I; their Eq. (22) is its form with the section rotation
 linearised (only q_Ix against H_phi). The exact form keeps M symmetric and positive and the
 rotary inertia of bending consistent with the kinematics.
 """
@@ -106,7 +106,7 @@ class PointKinematics:
     """Kinematics of the sections at span points, rotating-frame components.
 
     A material point (y0, z0) of a section sits at rho = rho_0 + y0 rho_y + z0 rho_z (Eq. 7 form
-    of the seed, warping neglected), so every quantity is stored on the basis (1, y0, z0), axis -2
+    of Li & Chen, warping neglected), so every quantity is stored on the basis (1, y0, z0), axis -2
     of size 3: position (B, P, 3, 3) [rho_0, rho_y = P^T s_2, rho_z = P^T s_3], velocity relative
     to the rotating frame, accel_known (the relative acceleration without the q_ddot part, unless
     ``point_kinematics`` was given q_ddot), and
@@ -263,7 +263,7 @@ def specific_load(accel: np.ndarray, gravity: np.ndarray) -> np.ndarray:
 
 
 def section_mass_moments(mass, cg_offset, chordwise_inertia, flapwise_inertia) -> np.ndarray:
-    """mu_ab = int rho phi_a phi_b dA on the basis (1, y0, z0): the seed's D-matrix integrals of
+    """mu_ab = int rho phi_a phi_b dA on the basis (1, y0, z0): Li & Chen's D-matrix integrals of
     the mass (P, 3, 3), from mass, chordwise c.g. offset and the two second moments about the
     c.g. (no flapwise c.g. offset, no product of inertia: as in the data)."""
     m = np.asarray(mass, dtype=float)

@@ -1,11 +1,11 @@
 """Leishman-Beddoes unsteady airfoil model with dynamic stall, in state-space form (12 states).
 
-Implements the model the seed (Li & Chen 2010, section 2.3 item (3), Eq. 29) takes from Leishman &
+Implements the model Li & Chen 2010 (section 2.3 item (3), Eq. 29) take from Leishman &
 Crouse (AIAA-89-1319, 1989): 8 attached-flow states, 3 separated-flow states and 1 vortex state
 per station, with compressibility through the Mach number. Equations follow the state-space form
 of Leishman & Nguyen (1990) for the attached part and Leishman & Beddoes (JAHS 34(3), 1989) for
-the separated and vortex parts, as restated in ``shared/references/aerodynamics_and_inflow.md``
-sections 1.2-1.4 (checked against the OpenFAST UnsteadyAero and UNIFI implementations; no code
+the separated and vortex parts, as restated by Leishman (Principles of Helicopter Aerodynamics,
+2nd ed., 2006, chapter 9) (checked against the OpenFAST UnsteadyAero and UNIFI implementations; no code
 copied).
 
 States (per station; the filtered form is a diagonal similarity transform of the L-C states
@@ -96,8 +96,8 @@ Variant choices (pitfalls P1-P5 of the reference notes):
   station's Mach, clipped to [0, 1] (as OpenFAST ``FLookup``).
 
 Shed wake: ``shed_wake=False`` removes the circulatory lags (states 0, 1 and 6 follow their inputs
-instantly, i.e. the corresponding rows of B in seed Eq. 29 are zero and ``alpha_E = alpha_3/4``),
-for use with a dynamic-wake inflow model that already carries the shed wake (seed, end of 2.3).
+instantly, i.e. the corresponding rows of B in Li & Chen's Eq. 29 are zero and ``alpha_E = alpha_3/4``),
+for use with a dynamic-wake inflow model that already carries the shed wake (Li & Chen 2010, end of section 2.3).
 
 Integration over a step ``dt``: every state is a first-order lag of a known input, integrated
 exactly for an input varying linearly over the step (first-order hold), with ``M`` and ``V`` taken
@@ -127,8 +127,8 @@ API for the rotor (one call per sub-step, all arrays of shape ``shape``, e.g. (b
     model.diagnostics()                                 # alpha_e, cn_c, cn_i, cn_prime, f'', f', cn_vortex, tau_v
     model.time_constants(mach, speed, chord)            # T1..T8 [s] of the attached states, 2V/c [1/s]
 
-``q`` is the non-dimensional pitch rate of seed Eq. 28, ``(theta_dot + phi_dot) c / V``; ``alpha`` is
-the angle of attack of seed Eq. 27 (with the induced inflow already in it). ``shed_wake=False`` when
+``q`` is the non-dimensional pitch rate of Li & Chen's Eq. 28, ``(theta_dot + phi_dot) c / V``; ``alpha`` is
+the angle of attack of Li & Chen's Eq. 27 (with the induced inflow already in it). ``shed_wake=False`` when
 the Peters-He wake supplies the induced inflow. ``chord`` may be an array (per station).
 
 Compiled path: ``LeishmanBeddoes(..., compiled=None)`` (the default) advances every station in one call of

@@ -1,5 +1,5 @@
 """The rotor component: B elastic blades with Leishman-Beddoes airloads and hub loads
-(DESIGN.md sections 5-7; Li & Chen 2010, section 2.3).
+(docs/design.md, sections 5-7; Li & Chen 2010, section 2.3).
 
 Per communication step the model advances, in ``substeps`` equal sub-steps:
 
@@ -19,7 +19,7 @@ Per communication step the model advances, in ``substeps`` equal sub-steps:
    frame S.
 
 Controls: blade pitch theta_c = theta0 + theta1c cos(psi) + theta1s sin(psi) at the pitch
-bearing (DESIGN.md section 4), with its rate and acceleration for the inertial and pitch-rate
+bearing (docs/design.md, section 4), with its rate and acceleration for the inertial and pitch-rate
 terms. Outputs also carry the section normal airload ``Ln[b,k]`` (N/m, force normal to the disk,
 positive up, the forcing of the inflow model), the monitored section of blade 1 (M^2 c_n,
 M^2 c_m, M^2 c_c at ``monitored_r_over_R``), blade-1 tip deflections, and the aerodynamic

@@ -1,4 +1,4 @@
-"""Rotating natural frequencies of the elastic blade (seed section 3.2, Table 1).
+"""Rotating natural frequencies of the elastic blade (Li & Chen 2010, section 3.2, Table 1).
 
 1. Nonlinear steady deflection under the centrifugal load (and, if given, a control pitch):
    Newton iterations on f(q, 0) = 0 of ``ElasticBlade`` with its exact tangent.

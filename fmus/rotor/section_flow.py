@@ -9,7 +9,7 @@ For each blade b and aerodynamic station k (arrays of shape (B, K)):
   deformed section triad e_d (x along the deformed elastic axis, y along the chord towards the
   leading edge, z normal to the chord; e_d includes the geometric pitch and the elastic twist).
 - Eq. (27): angle of attack. With the components taken in the deformed section triad, which
-  already contains the geometric pitch theta_G + phi, the seed's expression (written with
+  already contains the geometric pitch theta_G + phi, Li & Chen's expression (written with
   U_T, U_P in the unpitched frame and the pitch theta_G) becomes the angle of the flow in the
   section's normal plane, ``alpha = atan2(-V_Tz, V_Ty)``; the radial (yawed) component
   ``U_R = -V_Tx`` is excluded from the angle and from the dynamic pressure (independence

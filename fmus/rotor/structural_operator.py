@@ -1,4 +1,4 @@
-"""Implicit structural operator of the elastic blade (seed section 2.3 (1) and Appendix A).
+"""Implicit structural operator of the elastic blade (Li & Chen 2010, section 2.3 (1) and Appendix A).
 
 Li & Chen (2010) build the structural loads numerically from the deformed kinematics, with no
 ordering scheme and no symbolic expansion, each ingredient separately. Here every ingredient is
@@ -18,24 +18,24 @@ its own function, evaluated at all Gauss points (and blades) at once:
    contains the warping of the real section (Saint-Venant), so its shear strain is represented
    by effective shear fibres (see ``SectionFibres``).
 4. ``green_strains`` -- Eq. (8): eps_xx = (G_x.G_x - 1)/2, eps_xy = G_x.G_y/2, eps_xz = G_x.G_z/2,
-   each less its value in the undeformed pretwisted blade (variant chosen: the seed's form would
+   each less its value in the undeformed pretwisted blade (variant chosen: Li & Chen's form would
    give the built-in twist rate a torsion prestress GJ theta_tw,x; see the function).
 5. ``stresses`` -- Eq. (9), (A12): sigma = E eps_xx, tau_xy = 2 G eps_xy, tau_xz = 2 G eps_xz.
 6. ``section_resultants`` -- Eqs. (10)-(14): t = sigma G_x + tau_xy G_y + tau_xz G_z,
    F = [T V_y V_z] = int t dA and M = int d x t dA, d = [0, y0, z0] (deformed components).
-   The cross-section integrals (the seed's D matrices) are done by quadrature over section
+   The cross-section integrals (Li & Chen's D matrices) are done by quadrature over section
    fibres whose modulus weights reproduce EA, EI_flap, EI_lag (zero first moments: tension axis
    on the elastic axis, as in the Yeo/Dymore data) and GJ.
 7. ``to_undeformed`` -- Eq. (15).
 8. ``equilibrium_operators`` -- Eq. (16) in weak form, i.e. the coefficients of Eq. (17)
-   (the seed's A14 p^1, p^2, q^0, q^1): the derivatives of the section strain energy with respect
+   (Li & Chen's A14 p^1, p^2, q^0, q^1): the derivatives of the section strain energy with respect
    to (u_x, v_x, w_x, theta_1) and (u_xx, v_xx, w_xx, theta_1,x), obtained from the resultants by
    the exact chain rule N_gamma . d gamma / d k with N = (T, M_z, -M_y, M_x) conjugate to
    gamma = (|r_x|, kappa_y, kappa_z, tau). For the Rosen-Friedmann parameterisation this is what
    A14 expresses; writing it through d gamma / d k keeps it exact for the chosen T_du, so the
    operator is the gradient of the strain energy (tested against finite differences).
-   Unlike the seed's Eq. (17) the axial equation keeps its u_xx term (the curvature depends on
-   the stretch of the tangent exactly), which the seed drops.
+   Unlike Li & Chen's Eq. (17) the axial equation keeps its u_xx term (the curvature depends on
+   the stretch of the tangent exactly), which Li & Chen drop.
 9. ``structural_nodal_loads`` -- Eq. (17): Gauss quadrature of the operators against the shape
    functions. ``strain_energy`` is the independent check.
 
@@ -397,7 +397,7 @@ def green_strains(gx, gy, gz, tau0, y0, z0):
     """Eq. (8), measured from the undeformed pretwisted blade: eps_ij = (G_i.G_j - g_i.g_j)/2.
 
     The undeformed base vectors are g_x = (1, -z0 tau0, y0 tau0), g_y = e_y, g_z = e_z with tau0
-    the built-in twist rate theta_G,x. The seed writes (G_x.G_x - 1)/2 and G_x.G_y/2, which for a
+    the built-in twist rate theta_G,x. Li & Chen write (G_x.G_x - 1)/2 and G_x.G_y/2, which for a
     pretwisted blade leaves a spurious torsion prestress GJ tau0 in the undeformed state; removing
     the undeformed metric is what makes phi the elastic twist (Rosen & Friedmann, Hodges & Dowell).
     """

@@ -1,4 +1,4 @@
-"""``helicosim modes BLADE.toml``: rotating natural frequencies of an elastic blade (issue 3).
+"""``helicosim modes BLADE.toml``: rotating natural frequencies of an elastic blade (Li & Chen 2010, Table 1).
 
 Nonlinear steady deflection under the centrifugal load, then the eigenproblem linearised about it
 (``fmus/rotor/modes.py``). Prints a table, or with ``--json`` one object

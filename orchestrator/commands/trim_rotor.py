@@ -29,7 +29,7 @@ def add_arguments(p) -> None:
     p.add_argument("--step-deg", type=float, default=None, help="communication step (deg, < 5)")
     p.add_argument("--revolutions", type=int, default=2, help="revolutions per trim evaluation (default: %(default)s)")
     # 1e-3: the elastic C8534 rotor reaches it (periodicity 8e-4 after 21 evaluations, 4 min in-process)
-    # since the blade Newton iterations converge to 1e-7 (the floor of issue 6 was their error)
+    # since the blade Newton iterations converge to 1e-7 (the former periodicity floor was their error)
     p.add_argument("--tolerance", type=float, default=1e-3,
                    help="trim tolerance relative to the target scales (CT 1e-3, tip flap 0.01 m, hub moment 1e-5 rho pi R^3 (Omega R)^2); default %(default)s")
     p.add_argument("--max-iterations", type=int, default=10)
