@@ -17,6 +17,16 @@ def _pyplot():
 
     return plt
 
+def _finish(plt, fig, path: str | Path, title: str = "", fontsize: int = 10) -> Path:
+    """Title, layout, atomic PNG write and close: the end of every plot here."""
+    if title:
+        fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    return out
+
+
 
 def signal_groups(names: Sequence[str]) -> list[tuple[str, list[int]]]:
     """Columns 2.. grouped by signal: the elements of one array (``rotor.hub.F[1..3]``) share a panel,
@@ -125,12 +135,7 @@ def plot_rotor_revolution(names: Sequence[str], units: Sequence[str], data: np.n
         ax.set_xlim(0, 360)
         ax.set_xticks(range(0, 361, 90))
         ax.grid(alpha=0.3)
-    if title:
-        fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, path, title, 9)
 
 
 def plot_aircraft_trim(doc: dict, table2_rows: list | None, path: str | Path, title: str = "") -> Path:
@@ -174,12 +179,7 @@ def plot_aircraft_trim(doc: dict, table2_rows: list | None, path: str | Path, ti
         ax.legend(fontsize=8, ncol=4)
         ax.set_title("Li & Chen 2010 Table 2: controls and attitudes")
         ax.grid(alpha=0.3, axis="y")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, path, title, 10)
 
 
 def plot_free_flight(names: Sequence[str], data: np.ndarray, path: str | Path, fuselage: str = "fuselage",
@@ -208,9 +208,4 @@ def plot_free_flight(names: Sequence[str], data: np.ndarray, path: str | Path, f
     if step_time is not None:
         for a in axes.flat:
             a.axvline(step_time, color="k", lw=0.6, ls="--")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    out = write_atomic_via(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, path, title, 10)

@@ -522,6 +522,29 @@ def blade_force(q, qd, pitch, hub, air, frame, gather, root_idx, root_k, root_c,
 
 
 @jit
+def _scatter_column(target, ib, gather, e, j, n, column):
+    """Add ``column`` (15,), the derivative of element e's forces by its local dof j, into the free
+    dofs of ``target[ib]`` (constrained dofs gather to n and are skipped)."""
+    col = gather[e, j]
+    if col >= n:
+        return
+    for m in range(15):
+        row = gather[e, m]
+        if row < n:
+            target[ib, row, col] += column[m]
+
+
+@jit
+def _add_root_terms(K, C, ib, root_idx, root_k, root_c):
+    """The root springs and damper (hinge springs, lag damper, pitch link) on their diagonal entries."""
+    for r in range(3):
+        i = root_idx[r]
+        if i >= 0:
+            K[ib, i, i] += root_k[r]
+            C[ib, i, i] += root_c[r]
+
+
+@jit
 def blade_tangent(q, qd, blades, pitch, hub, air, frame, gather, root_idx, root_k, root_c, g_elem, g_S, g_par, g_fib,
                   g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, K, C):
     """K = -d f / d q and C = -d f / d q_dot (len(blades), n_dof, n_dof) of the listed blades by the
@@ -535,6 +558,7 @@ def blade_tangent(q, qd, blades, pitch, hub, air, frame, gather, root_idx, root_
     fe = np.empty((E, 15), dtype=np.complex128)
     qc = q.astype(np.complex128)
     qdc = qd.astype(np.complex128)
+    column = np.empty(15)
     hstep = COMPLEX_STEP
     K[:] = 0.0
     C[:] = 0.0
@@ -555,23 +579,12 @@ def blade_tangent(q, qd, blades, pitch, hub, air, frame, gather, root_idx, root_
                 else:
                     _element_forces(qe, qde, pitch[b], hub[b], air[b], FRAME_NONE, False, g_elem, g_S, g_par, g_fib,
                                     g_mu, p_elem, p_S, p_par, p_mu, s_elem, s_S, s_par, P, hinge, fe)
+                target = K if which == 0 else C
                 for e in range(E):
-                    col = gather[e, j]
-                    if col >= n:
-                        continue
                     for m in range(15):
-                        row = gather[e, m]
-                        if row < n:
-                            d = -fe[e, m].imag / hstep
-                            if which == 0:
-                                K[ib, row, col] += d
-                            else:
-                                C[ib, row, col] += d
-        for r in range(3):
-            i = root_idx[r]
-            if i >= 0:
-                K[ib, i, i] += root_k[r]
-                C[ib, i, i] += root_c[r]
+                        column[m] = -fe[e, m].imag / hstep
+                    _scatter_column(target, ib, gather, e, j, n, column)
+        _add_root_terms(K, C, ib, root_idx, root_k, root_c)
 
 
 @jit
@@ -590,6 +603,7 @@ def blade_tangent_difference(q, qd, blades, step, pitch, hub, air, frame, gather
     base_inertial = np.empty((E, 15))
     saved = np.empty(E)
     taken = np.empty(E)
+    column = np.empty(15)
     K[:] = 0.0
     C[:] = 0.0
     for ib in range(blades.size):
@@ -625,22 +639,10 @@ def blade_tangent_difference(q, qd, blades, step, pitch, hub, air, frame, gather
                         qe[e, j] = saved[e]
                     else:
                         qde[e, j] = saved[e]
-                    col = gather[e, j]
-                    if col >= n:
-                        continue
                     for m in range(15):
-                        row = gather[e, m]
-                        if row < n:
-                            d = -(fe[e, m] - ref[e, m]) / taken[e]
-                            if which == 0:
-                                K[ib, row, col] += d
-                            else:
-                                C[ib, row, col] += d
-        for r in range(3):
-            i = root_idx[r]
-            if i >= 0:
-                K[ib, i, i] += root_k[r]
-                C[ib, i, i] += root_c[r]
+                        column[m] = -(fe[e, m] - ref[e, m]) / taken[e]
+                    _scatter_column(K if which == 0 else C, ib, gather, e, j, n, column)
+        _add_root_terms(K, C, ib, root_idx, root_k, root_c)
 
 
 @jit
