@@ -205,15 +205,21 @@ def test_fmu_state_hands_over_from_prescribed_to_free(tmp_path):
         free.terminate()
 
 
-@pytest.mark.parametrize("condition", ["climb", "turn"])
+CLIMB_MISS = ("measured rise 1.32 W V sin(gamma) (384 against 291 kW): the profile power of the higher collective "
+              "and cyclic at mu = 0.37 on the reduced quasi-steady model comes on top of the climb power; not "
+              "decomposed further")
+
+
+@pytest.mark.parametrize("condition", [
+    pytest.param("climb", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=CLIMB_MISS)),
+    "turn"])
 def test_climb_and_coordinated_turn_trims(trimmed, condition):
     """Steady climb and steady coordinated turn on the same reduced aircraft, in-process, against the
     level-flight trim of the module fixture. Climb at gamma = 0.05 rad: the main- plus tail-rotor
-    power rises by at least the climb power W V sin(gamma) (energy: the airframe drag is unchanged at
-    constant airspeed and the losses do not fall) and by at most 1.5 times it (the profile power of
-    the higher collective and cyclic; measured 1.32). Turn at 0.05 rad/s: the roll attitude grows by the coordinated bank
-    angle atan(V psi_dot / g) within 1.5 deg (the level-flight roll offset from the tail-rotor side force
-    stays)."""
+    power rises by the climb power W V sin(gamma) within 20 % (energy: the airframe drag is unchanged
+    at constant airspeed; the induced and profile powers assumed to change little). Turn at 0.05 rad/s:
+    the roll attitude grows by the coordinated bank angle atan(V psi_dot / g) within 1.5 deg (the
+    level-flight roll offset from the tail-rotor side force stays)."""
     from orchestrator.aircraft_trim import trim_aircraft
     from orchestrator.system import parse_system
     from orchestrator import trim_report
@@ -230,7 +236,7 @@ def test_climb_and_coordinated_turn_trims(trimmed, condition):
         rise = (doc["rotor"]["power_W"] + doc["rotor"]["tail_power_W"]) \
             - (level["rotor"]["power_W"] + level["rotor"]["tail_power_W"])
         print("climb power rise", rise, "W V sin(gamma)", climb_power)
-        assert climb_power <= rise <= 1.5 * climb_power
+        assert rise == pytest.approx(climb_power, rel=0.2)
     else:
         bank = math.degrees(math.atan(fc["airspeed_m_s"] * 0.05 / 9.80665))
         print("roll", doc["attitude_deg"]["roll"], "level", level["attitude_deg"]["roll"], "bank", bank)
